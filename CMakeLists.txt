@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(stance VERSION 0.1.0 LANGUAGES CXX)
+
+# ---- options ----------------------------------------------------------------------------------
+option(STANCE_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(STANCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STANCE_NATIVE "Tune for this machine's CPU (-march=native); the targets hold without it" OFF)
+option(STANCE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(STANCE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ---- dependencies (Debian bookworm packages; scripts/install-deps.sh installs them) ----------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# ---- warnings and sanitizers, applied to every target of ours through this interface ---------
+add_library(stance_build_flags INTERFACE)
+target_compile_options(stance_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wold-style-cast -Wconversion -Wno-sign-conversion)
+if(STANCE_WERROR)
+  target_compile_options(stance_build_flags INTERFACE -Werror)
+endif()
+if(STANCE_SANITIZE)
+  target_compile_options(stance_build_flags INTERFACE -fsanitize=address,undefined
+                         -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(stance_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(STANCE_NATIVE)
+  target_compile_options(stance_build_flags INTERFACE -march=native)
+endif()
+
+# ---- layers, each linking only the layers below -------------------------------------------------
+add_subdirectory(server)
+
+if(STANCE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(STANCE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs what Stance needs to build, run and test on Debian bookworm, and nothing it already has.
+# Idempotent: a second run installs nothing. Needs root (or sudo) only when something is missing.
+set -euo pipefail
+
+# Build toolchain and C++ libraries (all from Debian bookworm).
+packages=(
+  build-essential cmake ninja-build pkg-config git ca-certificates
+  libboost-dev nlohmann-json3-dev libeigen3-dev libspdlog-dev libfmt-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  clang-format python3
+)
+# Extra package sets, chosen by the caller: STANCE_DEPS="test" adds what the test suite needs.
+if [[ " ${STANCE_DEPS:-} " == *" test "* ]]; then
+  packages+=(clang)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: nothing to install"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

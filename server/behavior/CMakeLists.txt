@@ -1,0 +1,2 @@
+add_library(stance_behavior standing.cpp)
+target_link_libraries(stance_behavior PUBLIC stance_solver)

@@ -1,0 +1,131 @@
+#include "kinematics/forward_kinematics.hpp"
+
+#include <cmath>
+
+namespace stance {
+namespace {
+
+// R <- R * Rot(axis, angle), given cos and sin of the angle; cheap for the +-X/Y/Z axes.
+inline void rotate_by(Mat3& R, AxisClass axis_class, double sign, const Vec3& axis, double c,
+                      double s) {
+  s *= sign;
+  switch (axis_class) {
+    case AxisClass::kX: {
+      const Vec3 c1 = R.col(1), c2 = R.col(2);
+      R.col(1) = c * c1 + s * c2;
+      R.col(2) = c * c2 - s * c1;
+      return;
+    }
+    case AxisClass::kY: {
+      const Vec3 c0 = R.col(0), c2 = R.col(2);
+      R.col(0) = c * c0 - s * c2;
+      R.col(2) = c * c2 + s * c0;
+      return;
+    }
+    case AxisClass::kZ: {
+      const Vec3 c0 = R.col(0), c1 = R.col(1);
+      R.col(0) = c * c0 + s * c1;
+      R.col(1) = c * c1 - s * c0;
+      return;
+    }
+    case AxisClass::kGeneral: {
+      // Rodrigues: Rot = c I + s [a]x + (1 - c) a a^T, with s already signed (sign is 1 here).
+      Mat3 K;
+      K << 0.0, -axis.z(), axis.y(), axis.z(), 0.0, -axis.x(), -axis.y(), axis.x(), 0.0;
+      const Mat3 rot = c * Mat3::Identity() + s * K + (1.0 - c) * axis * axis.transpose();
+      R = R * rot;
+      return;
+    }
+  }
+}
+
+// Walks joint j's DOFs from its world frame X_WJ: records each DOF's world axis and anchor and
+// returns the child frame X_WC.
+inline Pose walk_dofs(const Model& model, Data& data, int j, Pose X) {
+  const int begin = model.dof_begin[j];
+  const int end = begin + model.dof_count[j];
+  for (int k = begin; k < end; ++k) {
+    if (model.dof_axis_class[k] == AxisClass::kGeneral) {
+      data.dof_axis_W.col(k).noalias() = X.R * model.dof_axis[k];
+    } else {
+      data.dof_axis_W.col(k) = model.dof_axis_sign[k] * X.R.col(static_cast<int>(model.dof_axis_class[k]));
+    }
+    data.dof_anchor_W.col(k) = X.p;
+    if (model.dof_kind[k] == DofKind::kRotation) {
+      rotate_by(X.R, model.dof_axis_class[k], model.dof_axis_sign[k], model.dof_axis[k],
+                data.dof_cos[k], data.dof_sin[k]);
+    } else {
+      X.p += data.dof_axis_W.col(k) * data.q[k];
+    }
+  }
+  return X;
+}
+
+}  // namespace
+
+Pose joint_motion(const Model& model, int joint, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  Pose M;
+  const int begin = model.dof_begin[joint];
+  for (int k = begin; k < begin + model.dof_count[joint]; ++k) {
+    if (model.dof_kind[k] == DofKind::kRotation) {
+      rotate_by(M.R, model.dof_axis_class[k], model.dof_axis_sign[k], model.dof_axis[k],
+                std::cos(q[k]), std::sin(q[k]));
+    } else {
+      M.p += M.R * model.dof_axis[k] * q[k];
+    }
+  }
+  return M;
+}
+
+void forward_kinematics(const Model& model, Data& data) {
+  // Sine and cosine of every rotation DOF whose value changed since they were last computed.
+  for (int k = 0; k < model.ndofs(); ++k) {
+    if (model.dof_kind[k] == DofKind::kRotation && data.q[k] != data.q_trig[k]) {
+      ::sincos(data.q[k], &data.dof_sin[k], &data.dof_cos[k]);
+      data.q_trig[k] = data.q[k];
+    }
+  }
+  // The root segment hangs from the fixed root site.
+  const int root = data.root_segment;
+  data.X_WS[root] = data.root_site >= 0
+                        ? data.X_W_root * model.X_SSite[data.root_site].inverse()
+                        : data.X_W_root;
+  // Away from the root, one joint at a time.
+  for (int j : data.joint_order) {
+    const int parent = model.joint_parent[j];
+    const int child = model.joint_child[j];
+    if (!data.joint_reversed[j]) {
+      // Parent known: X_WC = X_WP X_PJ M(q).
+      const Pose& X_WP = data.X_WS[parent];
+      const Pose X_WJ = model.joint_offset_is_translation[j]
+                            ? Pose{X_WP.R, X_WP.R * model.X_PJ[j].p + X_WP.p}
+                            : X_WP * model.X_PJ[j];
+      data.p_WJ[j] = X_WJ.p;
+      data.X_WS[child] = walk_dofs(model, data, j, X_WJ);
+    } else {
+      // Child known: X_WJ = X_WC M(q)^-1, X_WP = X_WJ X_PJ^-1; the DOFs are walked from X_WJ.
+      Pose M;
+      const int begin = model.dof_begin[j];
+      for (int k = begin; k < begin + model.dof_count[j]; ++k) {
+        if (model.dof_kind[k] == DofKind::kRotation) {
+          rotate_by(M.R, model.dof_axis_class[k], model.dof_axis_sign[k], model.dof_axis[k],
+                    data.dof_cos[k], data.dof_sin[k]);
+        } else {
+          M.p += M.R * model.dof_axis[k] * data.q[k];
+        }
+      }
+      const Pose X_WJ = data.X_WS[child] * M.inverse();
+      data.p_WJ[j] = X_WJ.p;
+      walk_dofs(model, data, j, X_WJ);
+      data.X_WS[parent] = model.joint_offset_is_translation[j]
+                              ? Pose{X_WJ.R, X_WJ.p - X_WJ.R * model.X_PJ[j].p}
+                              : X_WJ * model.X_PJ[j].inverse();
+    }
+  }
+}
+
+Pose site_pose(const Model& model, const Data& data, int site) {
+  return data.X_WS[model.site_segment[site]] * model.X_SSite[site];
+}
+
+}  // namespace stance

@@ -1,0 +1,59 @@
+#pragma once
+/// Residuals of constraints and their Jacobians with respect to the DOFs: the Goal module of
+/// Zhao & Badler, kept separate from the figure. Free functions; no allocation.
+
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "kinematics/data.hpp"
+#include "kinematics/model.hpp"
+#include "solver/constraint.hpp"
+
+namespace stance {
+
+/// Scratch the residual Jacobians need, sized from a model once.
+struct ResidualScratch {
+  explicit ResidualScratch(const Model& model)
+      : J_site(6, model.ndofs()), J_com(3, model.ndofs()) {}
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_site;  ///< 6 x ndofs site Jacobian
+  Eigen::Matrix3Xd J_com;                           ///< 3 x ndofs centre-of-mass Jacobian
+  int site_cached = -1;      ///< site whose Jacobian J_site holds for the current posture, or -1
+  bool com_cached = false;   ///< whether J_com holds for the current posture
+  /// Forgets the cached Jacobians; call whenever the posture (forward kinematics) changes.
+  void invalidate() {
+    site_cached = -1;
+    com_cached = false;
+  }
+};
+
+/// How far a constraint is from its goal, in natural units.
+struct ConstraintError {
+  double position = 0.0;  ///< distance error, m (0 for purely angular kinds)
+  double angle = 0.0;     ///< angular error, rad (0 for purely positional kinds)
+};
+
+/// Throws FieldError if the constraint is malformed: unknown site or DOF id, non-finite target,
+/// non-unit axis or rotation, negative or non-finite weight or length scale, or a dof_mask of the
+/// wrong size. The field is `prefix.member`, or `prefix[index].member` when index >= 0
+/// ("constraints[2].target"). Allocates nothing unless it throws.
+void validate_constraint(const Model& model, const Constraint& c, std::string_view prefix,
+                         int index = -1);
+
+/// Unweighted residual r_c (residual_size(c.kind) rows) from the last forward_kinematics and
+/// center_of_mass.
+void constraint_residual(const Model& model, const Data& data, const Constraint& c,
+                         Eigen::Ref<Eigen::VectorXd> r);
+
+/// Unweighted residual and its Jacobian (rows x ndofs, overwritten; columns outside the
+/// constraint's DOF mask are zero). Needs forward_kinematics and center_of_mass. Reuses the site
+/// or COM Jacobian cached in `scratch` (call scratch.invalidate() after the posture changes).
+void constraint_residual_jacobian(const Model& model, const Data& data, const Constraint& c,
+                                  ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
+                                  Eigen::Ref<Eigen::MatrixXd> J);
+
+/// The error of a constraint given its unweighted residual.
+ConstraintError constraint_error(const Model& model, const Constraint& c,
+                                 const Eigen::Ref<const Eigen::VectorXd>& r);
+
+}  // namespace stance

@@ -1,0 +1,2 @@
+stance_add_test(figure_json_test figure_json_test.cpp stance_figure)
+stance_add_test(human_figure_test human_figure_test.cpp stance_figure)

@@ -1,0 +1,6 @@
+stance_add_test(model_test model_test.cpp stance_kinematics)
+stance_add_test(forward_kinematics_test forward_kinematics_test.cpp stance_kinematics)
+stance_add_test(jacobian_test jacobian_test.cpp stance_kinematics stance_figure)
+stance_add_test(center_of_mass_test center_of_mass_test.cpp stance_kinematics stance_figure)
+stance_add_test(reroot_test reroot_test.cpp stance_kinematics stance_figure)
+stance_add_test(kinematics_allocation_test allocation_test.cpp stance_kinematics stance_figure)

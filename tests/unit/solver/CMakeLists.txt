@@ -1,0 +1,3 @@
+stance_add_test(residual_test residual_test.cpp stance_behavior stance_figure)
+stance_add_test(solver_test solver_test.cpp stance_behavior stance_figure)
+stance_add_test(solver_allocation_test allocation_test.cpp stance_behavior stance_figure)
