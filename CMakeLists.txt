@@ -25,7 +25,10 @@ find_package(CLI11 REQUIRED)
 # ---- warnings and sanitizers, applied to every target of ours through this interface ---------
 add_library(stance_build_flags INTERFACE)
 target_compile_options(stance_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-                       -Wnon-virtual-dtor -Wold-style-cast -Wconversion -Wno-sign-conversion)
+                       -Wnon-virtual-dtor -Wold-style-cast -Wconversion -Wno-sign-conversion
+                       # GCC 12 reports false positives on std::string concatenation at -O3
+                       # (GCC bug 105329); nothing of ours copies overlapping memory.
+                       -Wno-restrict)
 if(STANCE_WERROR)
   target_compile_options(stance_build_flags INTERFACE -Werror)
 endif()

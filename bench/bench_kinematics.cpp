@@ -15,16 +15,20 @@ Eigen::VectorXd random_posture(const Model& model, unsigned seed) {
   std::mt19937 rng(seed);
   Eigen::VectorXd q(model.ndofs());
   for (int k = 0; k < model.ndofs(); ++k) {
-    q[k] = std::uniform_real_distribution<double>(model.dof_lower[k], model.dof_upper[k])(rng) * 0.5;
+    q[k] =
+        std::uniform_real_distribution<double>(model.dof_lower[k], model.dof_upper[k])(rng) * 0.5;
   }
   return q;
 }
 
+// Postures alternate between two, so every DOF's sine and cosine are recomputed each call.
 void BM_ForwardKinematics(benchmark::State& state) {
   const Model& model = human();
   Data data(model);
-  data.q = random_posture(model, 1);
+  const Eigen::VectorXd q[2] = {random_posture(model, 1), random_posture(model, 2)};
+  int i = 0;
   for (auto _ : state) {
+    data.q = q[i ^= 1];
     forward_kinematics(model, data);
     benchmark::DoNotOptimize(data.X_WS.data());
   }
@@ -34,8 +38,10 @@ BENCHMARK(BM_ForwardKinematics);
 void BM_ForwardKinematicsAndCom(benchmark::State& state) {
   const Model& model = human();
   Data data(model);
-  data.q = random_posture(model, 1);
+  const Eigen::VectorXd q[2] = {random_posture(model, 1), random_posture(model, 2)};
+  int i = 0;
   for (auto _ : state) {
+    data.q = q[i ^= 1];
     forward_kinematics(model, data);
     benchmark::DoNotOptimize(center_of_mass(model, data));
   }
@@ -77,10 +83,11 @@ void BM_FkAndJacobianStack6(benchmark::State& state) {
   SolverWorkspace ws(model);
   SolverOptions options;
   detail::ProblemEvaluator ev(model, data, cs, options, ws);
-  const Eigen::VectorXd q = random_posture(model, 2);
+  const Eigen::VectorXd q[2] = {random_posture(model, 1), random_posture(model, 2)};
+  int i = 0;
   const long allocations = g_allocations.load();
   for (auto _ : state) {
-    benchmark::DoNotOptimize(ev.energy_at(q));
+    benchmark::DoNotOptimize(ev.energy_at(q[i ^= 1]));
     ev.linearize();
     benchmark::DoNotOptimize(ws.J.data());
   }

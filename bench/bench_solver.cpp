@@ -41,10 +41,12 @@ struct Stats {
     state.counters["max_us"] = quantile(micros, 1.0);
     state.counters["median_iterations"] = quantile(its, 0.5);
     state.counters["max_iterations"] = quantile(its, 1.0);
-    state.counters["converged_fraction"] = static_cast<double>(converged) / static_cast<double>(solves);
+    state.counters["converged_fraction"] =
+        static_cast<double>(converged) / static_cast<double>(solves);
     state.counters["max_position_error_mm"] = max_position_error * 1e3;
     state.counters["max_angle_error_deg"] = max_angle_error * 180.0 / M_PI;
-    state.counters["allocs_per_solve"] = static_cast<double>(allocations) / static_cast<double>(solves);
+    state.counters["allocs_per_solve"] =
+        static_cast<double>(allocations) / static_cast<double>(solves);
   }
 };
 

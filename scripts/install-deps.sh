@@ -10,9 +10,10 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format python3
 )
-# Extra package sets, chosen by the caller: STANCE_DEPS="test" adds what the test suite needs.
+# Extra package sets, chosen by the caller: STANCE_DEPS="test" adds what only the test suite
+# needs (none beyond the above yet).
 if [[ " ${STANCE_DEPS:-} " == *" test "* ]]; then
-  packages+=(clang)
+  packages+=()
 fi
 
 missing=()

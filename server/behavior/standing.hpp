@@ -13,7 +13,13 @@
 namespace stance {
 
 /// Index of each standing constraint in the vector standing_constraints returns.
-enum StandingIndex : int { kFreeFootBall = 0, kFreeFootFlat, kBalance, kPelvisHold, kStandingCount };
+enum StandingIndex : int {
+  kFreeFootBall = 0,
+  kFreeFootFlat,
+  kBalance,
+  kPelvisHold,
+  kStandingCount
+};
 
 /// The standing constraints for the figure rooted at one foot's ball (data.root_site must be
 /// `left_ball` or `right_ball`; throws FieldError otherwise). The balance point is the midpoint

@@ -1,7 +1,8 @@
 #pragma once
 /// The three kinds of check Stance uses, in one place.
 ///  - `FieldError`: thrown at the edges (loading a figure, applying an edit) with the path of the
-///    offending field and what is wrong with it, so the protocol can turn it into a structured error.
+///    offending field and what is wrong with it, so the protocol can turn it into a structured
+///    error.
 ///  - `STANCE_ASSERT`: an internal invariant; failing it is a bug, so it aborts with the location.
 ///  - Loop guards (non-finite values in a solve) are not exceptions: the solver restores its last
 ///    good posture and reports a status; see solver/solve_result.hpp.

@@ -35,8 +35,8 @@ int main(int argc, char** argv) {
   human.sex = sex == "female" ? stance::Sex::kFemale : stance::Sex::kMale;
 
   try {
-    const stance::FigureSpec spec =
-        figure_path.empty() ? stance::build_human_figure(human) : stance::load_figure_file(figure_path);
+    const stance::FigureSpec spec = figure_path.empty() ? stance::build_human_figure(human)
+                                                        : stance::load_figure_file(figure_path);
     const stance::Model model = stance::build_model(spec);
     stance::Data data(model);
 
@@ -64,8 +64,8 @@ int main(int argc, char** argv) {
     cs.push_back(reach);
 
     stance::SolverOptions options;
-    options.method = method == "bfgs" ? stance::SolverMethod::kBfgs
-                                      : stance::SolverMethod::kLevenbergMarquardt;
+    options.method =
+        method == "bfgs" ? stance::SolverMethod::kBfgs : stance::SolverMethod::kLevenbergMarquardt;
     options.position_tolerance = 1e-3;
     options.angle_tolerance = 0.5 * M_PI / 180.0;
     const stance::SolveResult result = stance::solve(model, data, cs, options);

@@ -24,7 +24,7 @@ enum class DofKind {
 
 /// One degree of freedom of a joint.
 struct DofSpec {
-  std::string name;                  ///< unique within its joint, e.g. "flexion"
+  std::string name;                   ///< unique within its joint, e.g. "flexion"
   DofKind kind = DofKind::kRotation;  ///< rotation or translation
   Vec3 axis = Vec3::UnitX();          ///< unit axis in the frame after the preceding DOFs
   double lower = 0.0;                 ///< lower limit, rad or m
@@ -34,39 +34,40 @@ struct DofSpec {
 
 /// A rigid body of the figure.
 struct SegmentSpec {
-  std::string name;        ///< unique segment name
-  double mass = 0.0;       ///< kg, >= 0
+  std::string name;         ///< unique segment name
+  double mass = 0.0;        ///< kg, >= 0
   Vec3 com = Vec3::Zero();  ///< centre of mass in the segment frame, m
 };
 
 /// A joint connecting a parent segment to a child segment.
 struct JointSpec {
-  std::string name;                   ///< unique joint name
-  std::string parent;                 ///< parent segment name
-  std::string child;                  ///< child segment name
-  Vec3 position = Vec3::Zero();       ///< p_PJ: joint centre in the parent frame, m
+  std::string name;                     ///< unique joint name
+  std::string parent;                   ///< parent segment name
+  std::string child;                    ///< child segment name
+  Vec3 position = Vec3::Zero();         ///< p_PJ: joint centre in the parent frame, m
   Quat orientation = Quat::Identity();  ///< R_PJ: joint frame in the parent frame (unit)
-  std::vector<DofSpec> dofs;          ///< ordered DOFs; may be empty (a rigid weld)
+  std::vector<DofSpec> dofs;            ///< ordered DOFs; may be empty (a rigid weld)
 };
 
 /// A named frame on a segment: an end effector or a goal anchor (ball of foot, fingertip...).
 struct SiteSpec {
-  std::string name;                   ///< unique site name
-  std::string segment;                ///< segment it is fixed to
-  Vec3 position = Vec3::Zero();       ///< p_SSite in the segment frame, m
+  std::string name;                     ///< unique site name
+  std::string segment;                  ///< segment it is fixed to
+  Vec3 position = Vec3::Zero();         ///< p_SSite in the segment frame, m
   Quat orientation = Quat::Identity();  ///< R_SSite in the segment frame (unit)
 };
 
 /// A whole figure as read from a file.
 struct FigureSpec {
-  std::string name;                  ///< figure name, e.g. "human"
-  std::string root_segment;          ///< segment at the top of the joint tree (the pelvis)
+  std::string name;                   ///< figure name, e.g. "human"
+  std::string root_segment;           ///< segment at the top of the joint tree (the pelvis)
   Vec3 root_position = Vec3::Zero();  ///< p_W of the root segment's frame in the rest posture, m
   Quat root_orientation = Quat::Identity();  ///< R_W of the root segment in the rest posture
-  std::string default_root_site;     ///< site that roots the hierarchy by default ("" = root segment)
-  std::vector<SegmentSpec> segments;  ///< all segments (the tree: one joint leads to each but the root)
-  std::vector<JointSpec> joints;     ///< all joints
-  std::vector<SiteSpec> sites;       ///< all sites
+  std::string default_root_site;  ///< site that roots the hierarchy by default ("" = root segment)
+  std::vector<SegmentSpec>
+      segments;                   ///< all segments (the tree: one joint leads to each but the root)
+  std::vector<JointSpec> joints;  ///< all joints
+  std::vector<SiteSpec> sites;    ///< all sites
   /// Named lists of joint, segment or site names that behaviours look up ("spine", "left_leg"...).
   std::map<std::string, std::vector<std::string>> groups;
   /// Free-form provenance (stature, mass, sex, sources); carried, never interpreted.

@@ -48,7 +48,8 @@ inline Pose walk_dofs(const Model& model, Data& data, int j, Pose X) {
     if (model.dof_axis_class[k] == AxisClass::kGeneral) {
       data.dof_axis_W.col(k).noalias() = X.R * model.dof_axis[k];
     } else {
-      data.dof_axis_W.col(k) = model.dof_axis_sign[k] * X.R.col(static_cast<int>(model.dof_axis_class[k]));
+      data.dof_axis_W.col(k) =
+          model.dof_axis_sign[k] * X.R.col(static_cast<int>(model.dof_axis_class[k]));
     }
     data.dof_anchor_W.col(k) = X.p;
     if (model.dof_kind[k] == DofKind::kRotation) {
@@ -87,9 +88,8 @@ void forward_kinematics(const Model& model, Data& data) {
   }
   // The root segment hangs from the fixed root site.
   const int root = data.root_segment;
-  data.X_WS[root] = data.root_site >= 0
-                        ? data.X_W_root * model.X_SSite[data.root_site].inverse()
-                        : data.X_W_root;
+  data.X_WS[root] =
+      data.root_site >= 0 ? data.X_W_root * model.X_SSite[data.root_site].inverse() : data.X_W_root;
   // Away from the root, one joint at a time.
   for (int j : data.joint_order) {
     const int parent = model.joint_parent[j];

@@ -40,9 +40,8 @@ void point_jacobian(const Model& model, const Data& data, int segment, const Vec
   J_Wp.setZero();
   for_each_dof_to_root(model, data, segment, [&](int k, double sign) {
     const Vec3 u = sign * data.dof_axis_W.col(k);
-    J_Wp.col(k) = model.dof_kind[k] == DofKind::kRotation
-                      ? Vec3(u.cross(p_W - data.dof_anchor_W.col(k)))
-                      : u;
+    J_Wp.col(k) =
+        model.dof_kind[k] == DofKind::kRotation ? Vec3(u.cross(p_W - data.dof_anchor_W.col(k))) : u;
   });
 }
 

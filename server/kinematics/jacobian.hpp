@@ -1,7 +1,7 @@
 #pragma once
-/// Jacobians of sites and of the centre of mass with respect to the DOFs, under the current rooting.
-/// Column k is the world-frame velocity caused by a unit rate of DOF k, all other DOFs held. Only
-/// DOFs between the root and the point have non-zero columns. No allocation.
+/// Jacobians of sites and of the centre of mass with respect to the DOFs, under the current
+/// rooting. Column k is the world-frame velocity caused by a unit rate of DOF k, all other DOFs
+/// held. Only DOFs between the root and the point have non-zero columns. No allocation.
 
 #include <Eigen/Core>
 

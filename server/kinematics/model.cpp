@@ -54,7 +54,9 @@ void classify_axis(const Vec3& axis, AxisClass& axis_class, double& sign) {
 std::optional<int> Model::find_segment(const std::string& n) const {
   return find_name(segment_names, n);
 }
-std::optional<int> Model::find_joint(const std::string& n) const { return find_name(joint_names, n); }
+std::optional<int> Model::find_joint(const std::string& n) const {
+  return find_name(joint_names, n);
+}
 std::optional<int> Model::find_dof(const std::string& n) const { return find_name(dof_names, n); }
 std::optional<int> Model::find_site(const std::string& n) const { return find_name(site_names, n); }
 
@@ -123,8 +125,8 @@ Model build_model(const FigureSpec& spec) {
       throw FieldError(field + ".child", "unknown segment '" + js.child + "'");
     }
     if (parent->second == child->second) {
-      throw FieldError(field + ".child", "a joint cannot connect segment '" + js.child +
-                                             "' to itself");
+      throw FieldError(field + ".child",
+                       "a joint cannot connect segment '" + js.child + "' to itself");
     }
     if (child->second == root_it->second) {
       throw FieldError(field + ".child", "the root segment '" + js.child + "' cannot be a child");

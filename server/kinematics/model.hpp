@@ -37,26 +37,26 @@ struct Model {
   std::vector<int> joint_child;          ///< [njoints] child segment id
   std::vector<Pose> X_PJ;                ///< [njoints] joint frame in the parent segment frame
   std::vector<std::uint8_t> joint_offset_is_translation;  ///< [njoints] 1 when X_PJ.R == I
-  std::vector<int> dof_begin;            ///< [njoints] first DOF id of the joint
-  std::vector<int> dof_count;            ///< [njoints] number of DOFs of the joint
+  std::vector<int> dof_begin;                             ///< [njoints] first DOF id of the joint
+  std::vector<int> dof_count;                             ///< [njoints] number of DOFs of the joint
   std::vector<std::vector<int>> segment_adjacent_joints;  ///< [nsegments] joints touching it
 
   // ---- DOFs ----
-  std::vector<std::string> dof_names;  ///< [ndofs] "joint.dof", e.g. "hip_left.flexion"
-  std::vector<DofKind> dof_kind;       ///< [ndofs] rotation (rad) or translation (m)
-  std::vector<Vec3> dof_axis;          ///< [ndofs] unit axis in the frame after preceding DOFs
+  std::vector<std::string> dof_names;     ///< [ndofs] "joint.dof", e.g. "hip_left.flexion"
+  std::vector<DofKind> dof_kind;          ///< [ndofs] rotation (rad) or translation (m)
+  std::vector<Vec3> dof_axis;             ///< [ndofs] unit axis in the frame after preceding DOFs
   std::vector<AxisClass> dof_axis_class;  ///< [ndofs] which unit axis, if any, dof_axis is
-  std::vector<double> dof_axis_sign;   ///< [ndofs] +1 or -1 when the axis is +-X/Y/Z, else 1
-  std::vector<double> dof_lower;       ///< [ndofs] lower limit, rad or m
-  std::vector<double> dof_upper;       ///< [ndofs] upper limit, rad or m
-  std::vector<double> dof_rest;        ///< [ndofs] rest value, rad or m
-  std::vector<int> dof_joint;          ///< [ndofs] owning joint id
+  std::vector<double> dof_axis_sign;      ///< [ndofs] +1 or -1 when the axis is +-X/Y/Z, else 1
+  std::vector<double> dof_lower;          ///< [ndofs] lower limit, rad or m
+  std::vector<double> dof_upper;          ///< [ndofs] upper limit, rad or m
+  std::vector<double> dof_rest;           ///< [ndofs] rest value, rad or m
+  std::vector<int> dof_joint;             ///< [ndofs] owning joint id
 
   // ---- sites ----
   std::vector<std::string> site_names;  ///< [nsites]
   std::vector<int> site_segment;        ///< [nsites] segment id
   std::vector<Pose> X_SSite;            ///< [nsites] site frame in its segment frame
-  int default_root_site = -1;           ///< site rooting the hierarchy by default; -1 = root segment
+  int default_root_site = -1;  ///< site rooting the hierarchy by default; -1 = root segment
 
   // ---- groups (named lists of names, as in the spec) ----
   std::map<std::string, std::vector<std::string>> groups;

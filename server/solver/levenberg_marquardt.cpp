@@ -17,12 +17,13 @@ constexpr double kMaxDamping = 1e10;
 constexpr int kMaxClampPasses = 6;
 constexpr double kMaxStep = 0.2;  // rad (or m) per DOF and iteration
 
-// G -= w J_k J_k^T on the lower triangle (removes DOF k from the normal matrix).
+// G -= w J_k J_k^T on the lower triangle (removes DOF k from the normal matrix; w < 0 adds it).
 inline void remove_column(const Eigen::Ref<const Eigen::MatrixXd>& J, int k, double w,
                           Eigen::Ref<Eigen::MatrixXd> G) {
   const int m = static_cast<int>(J.rows());
   for (int j = 0; j < m; ++j) {
     const double wj = w * J(j, k);
+    if (wj == 0.0) continue;
     for (int i = j; i < m; ++i) G(i, j) -= wj * J(i, k);
   }
 }
@@ -42,6 +43,14 @@ bool damped_step(ProblemEvaluator& ev, double lambda) {
   auto G = ws.JL.topLeftCorner(m, m);  // G over the free DOFs of this step
   auto A = ws.A.topLeftCorner(m, m);
   auto e = ws.y.head(m);
+  if (!ws.G_valid) {
+    // G = J diag(1 / rho^2) J^T, one rank-one term per DOF (lower triangle), once per
+    // linearisation: every damping and clamp pass below reuses it.
+    auto G_full = ws.G.topLeftCorner(m, m);
+    G_full.setZero();
+    for (int k = 0; k < n; ++k) remove_column(J, k, -1.0 / ws.rigidity2[k], G_full);
+    ws.G_valid = true;
+  }
   G.triangularView<Eigen::Lower>() = ws.G.topLeftCorner(m, m);
   // DOFs at a bound that the descent direction -J^T r pushes outward start held there.
   ws.grad.noalias() = J.transpose() * ws.r.head(m);

@@ -18,8 +18,8 @@ struct ResidualScratch {
       : J_site(6, model.ndofs()), J_com(3, model.ndofs()) {}
   Eigen::Matrix<double, 6, Eigen::Dynamic> J_site;  ///< 6 x ndofs site Jacobian
   Eigen::Matrix3Xd J_com;                           ///< 3 x ndofs centre-of-mass Jacobian
-  int site_cached = -1;      ///< site whose Jacobian J_site holds for the current posture, or -1
-  bool com_cached = false;   ///< whether J_com holds for the current posture
+  int site_cached = -1;     ///< site whose Jacobian J_site holds for the current posture, or -1
+  bool com_cached = false;  ///< whether J_com holds for the current posture
   /// Forgets the cached Jacobians; call whenever the posture (forward kinematics) changes.
   void invalidate() {
     site_cached = -1;

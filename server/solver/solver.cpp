@@ -13,19 +13,26 @@ namespace stance {
 
 const char* to_string(SolveStatus status) {
   switch (status) {
-    case SolveStatus::kConverged: return "converged";
-    case SolveStatus::kMinimum: return "minimum";
-    case SolveStatus::kStalled: return "stalled";
-    case SolveStatus::kIterationLimit: return "iteration_limit";
-    case SolveStatus::kTimeLimit: return "time_limit";
+    case SolveStatus::kConverged:
+      return "converged";
+    case SolveStatus::kMinimum:
+      return "minimum";
+    case SolveStatus::kStalled:
+      return "stalled";
+    case SolveStatus::kIterationLimit:
+      return "iteration_limit";
+    case SolveStatus::kTimeLimit:
+      return "time_limit";
   }
   return "unknown";
 }
 
 const char* to_string(SolverMethod method) {
   switch (method) {
-    case SolverMethod::kLevenbergMarquardt: return "lm";
-    case SolverMethod::kBfgs: return "bfgs";
+    case SolverMethod::kLevenbergMarquardt:
+      return "lm";
+    case SolverMethod::kBfgs:
+      return "bfgs";
   }
   return "unknown";
 }
@@ -104,8 +111,7 @@ ProblemEvaluator::ProblemEvaluator(const Model& model, Data& data,
       options_(options),
       ws_(ws),
       start_(std::chrono::steady_clock::now()),
-      mu_(options.posture_weight),
-      wants_normal_matrix_(options.method == SolverMethod::kLevenbergMarquardt) {
+      mu_(options.posture_weight) {
   for (const Constraint& c : constraints) {
     rows_ += residual_size(c.kind);
     needs_com_ = needs_com_ || c.kind == ConstraintKind::kComOverPoint ||
@@ -161,19 +167,7 @@ void ProblemEvaluator::linearize() {
     ws_.r.segment(at, m) = sw * r_raw;
     J *= sw;
   }
-  if (!wants_normal_matrix_) return;
-  // G = J diag(1 / rho^2) J^T, one rank-one term per DOF (lower triangle), for the LM step.
-  auto G = ws_.G.topLeftCorner(rows_, rows_);
-  G.setZero();
-  const auto J = ws_.J.topRows(rows_);
-  for (int k = 0; k < model_.ndofs(); ++k) {
-    const double w = 1.0 / ws_.rigidity2[k];
-    for (int j = 0; j < rows_; ++j) {
-      const double wj = w * J(j, k);
-      if (wj == 0.0) continue;
-      for (int i = j; i < rows_; ++i) G(i, j) += wj * J(i, k);
-    }
-  }
+  ws_.G_valid = false;
 }
 
 void ProblemEvaluator::gradient(const Eigen::VectorXd& q, Eigen::VectorXd& grad) const {

@@ -39,13 +39,13 @@ const char* to_string(SolverMethod method);
 
 struct SolverOptions {
   SolverMethod method = SolverMethod::kLevenbergMarquardt;  ///< which minimiser
-  int max_iterations = 200;          ///< outer iterations (LM steps or BFGS line searches)
-  double max_seconds = 0.05;         ///< wall-clock cap, s
-  double position_tolerance = 1e-4;  ///< a distance error counts as met below this, m
-  double angle_tolerance = 1e-3;     ///< an angular error counts as met below this, rad
-  double posture_weight = 0.0;       ///< mu >= 0, weight of the posture term, m^2 per rad^2
-  std::vector<double> rigidity;      ///< rho_j >= 1 per DOF; empty = all 1
-  double initial_damping = 1e-4;     ///< LM damping lambda at the start, m^2 per rad^2
+  int max_iterations = 200;              ///< outer iterations (LM steps or BFGS line searches)
+  double max_seconds = 0.05;             ///< wall-clock cap, s
+  double position_tolerance = 1e-4;      ///< a distance error counts as met below this, m
+  double angle_tolerance = 1e-3;         ///< an angular error counts as met below this, rad
+  double posture_weight = 0.0;           ///< mu >= 0, weight of the posture term, m^2 per rad^2
+  std::vector<double> rigidity;          ///< rho_j >= 1 per DOF; empty = all 1
+  double initial_damping = 1e-4;         ///< LM damping lambda at the start, m^2 per rad^2
   double min_relative_decrease = 1e-10;  ///< a step decreasing E by less than this is "no progress"
 };
 
@@ -58,14 +58,15 @@ struct ConstraintReport {
 };
 
 struct SolveResult {
-  SolveStatus status = SolveStatus::kConverged;  ///< why it ended
+  SolveStatus status = SolveStatus::kConverged;             ///< why it ended
   SolverMethod method = SolverMethod::kLevenbergMarquardt;  ///< which minimiser ran
-  int iterations = 0;           ///< outer iterations taken
-  int evaluations = 0;          ///< forward-kinematics evaluations
+  int iterations = 0;                                       ///< outer iterations taken
+  int evaluations = 0;                                      ///< forward-kinematics evaluations
   double initial_energy = 0.0;  ///< E at the start (constraints + posture)
   double energy = 0.0;          ///< E at the returned posture
   double seconds = 0.0;         ///< wall time of the solve
-  bool nonfinite_recovered = false;  ///< a non-finite value appeared and the last good pose was kept
+  bool nonfinite_recovered =
+      false;  ///< a non-finite value appeared and the last good pose was kept
   std::vector<ConstraintReport> constraints;  ///< one per constraint, in input order
 };
 
@@ -75,15 +76,16 @@ struct SolverWorkspace {
   /// Grows the row-sized buffers to at least `rows` (allocates only when growing).
   void reserve(int rows, int nconstraints);
 
-  ResidualScratch scratch;          ///< site / COM Jacobians
-  Eigen::VectorXd r;                ///< [rows] weighted residual stack sqrt(w) r
-  Eigen::VectorXd r_raw;            ///< [rows] unweighted residuals at the linearized posture
-  Eigen::VectorXd r_eval;           ///< [rows] unweighted residuals of the last energy evaluation
-  Eigen::MatrixXd J;                ///< [rows x ndofs] weighted Jacobian stack
-  Eigen::MatrixXd A;                ///< [rows x rows] LM normal matrix (dual form)
-  Eigen::VectorXd y;                ///< [rows] LM dual variable
-  Eigen::MatrixXd G;                ///< [rows x rows] J diag(1 / rho^2) J^T, lower triangle
-  Eigen::MatrixXd JL;               ///< [rows x rows] G over the free DOFs of an LM step
+  ResidualScratch scratch;  ///< site / COM Jacobians
+  Eigen::VectorXd r;        ///< [rows] weighted residual stack sqrt(w) r
+  Eigen::VectorXd r_raw;    ///< [rows] unweighted residuals at the linearized posture
+  Eigen::VectorXd r_eval;   ///< [rows] unweighted residuals of the last energy evaluation
+  Eigen::MatrixXd J;        ///< [rows x ndofs] weighted Jacobian stack
+  Eigen::MatrixXd A;        ///< [rows x rows] LM normal matrix (dual form)
+  Eigen::VectorXd y;        ///< [rows] LM dual variable
+  Eigen::MatrixXd G;        ///< [rows x rows] J diag(1 / rho^2) J^T, lower triangle
+  bool G_valid = false;     ///< whether G belongs to the current linearisation
+  Eigen::MatrixXd JL;       ///< [rows x rows] G over the free DOFs of an LM step
   Eigen::VectorXd q0, q, q_trial, dq, dq_fixed, lambda_inv, rigidity2, grad, grad_trial, d;
   Eigen::MatrixXd H;                ///< [ndofs x ndofs] BFGS inverse-Hessian approximation
   Eigen::VectorXd Hy;               ///< [ndofs] BFGS scratch

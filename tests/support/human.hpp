@@ -10,7 +10,8 @@ namespace stance::testing {
 
 /// Builds the Model of the committed default figure file.
 inline Model human_model() {
-  return build_model(load_figure_file(std::string(STANCE_SOURCE_DIR) + "/server/figures/human.json"));
+  return build_model(
+      load_figure_file(std::string(STANCE_SOURCE_DIR) + "/server/figures/human.json"));
 }
 
 }  // namespace stance::testing

@@ -28,7 +28,8 @@ inline FigureSpec make_random_figure(std::uint32_t seed, int nsegments = 14) {
   spec.root_position = Vec3(0.1, 1.0, -0.2);
   spec.root_orientation = random_quat();
   for (int i = 0; i < nsegments; ++i) {
-    spec.segments.push_back({"s" + std::to_string(i), mass(rng), Vec3(0.1 * u(rng), 0.2 * u(rng), 0.1 * u(rng))});
+    spec.segments.push_back(
+        {"s" + std::to_string(i), mass(rng), Vec3(0.1 * u(rng), 0.2 * u(rng), 0.1 * u(rng))});
     spec.sites.push_back({"site" + std::to_string(i), "s" + std::to_string(i),
                           Vec3(0.2 * u(rng), 0.3 * u(rng), 0.2 * u(rng)), random_quat()});
     if (i == 0) continue;
@@ -41,7 +42,7 @@ inline FigureSpec make_random_figure(std::uint32_t seed, int nsegments = 14) {
     const int ndofs = 1 + static_cast<int>(rng() % 3);
     for (int k = 0; k < ndofs; ++k) {
       DofSpec dof;
-      dof.name = "d" + std::to_string(k);
+      dof.name = std::string("d").append(std::to_string(k));
       const unsigned pick = rng() % 8;
       if (pick == 0) {
         dof.kind = DofKind::kTranslation;

@@ -82,7 +82,8 @@ TEST(ForwardKinematics, JointMotionComposesTheJointTransform) {
   data.q = testing::random_posture(model, rng);
   forward_kinematics(model, data);
   for (int j = 0; j < model.njoints(); ++j) {
-    const Pose X_WC = data.X_WS[model.joint_parent[j]] * model.X_PJ[j] * joint_motion(model, j, data.q);
+    const Pose X_WC =
+        data.X_WS[model.joint_parent[j]] * model.X_PJ[j] * joint_motion(model, j, data.q);
     EXPECT_LT((X_WC.p - data.X_WS[model.joint_child[j]].p).norm(), 1e-12);
     EXPECT_LT((X_WC.R - data.X_WS[model.joint_child[j]].R).norm(), 1e-12);
   }
@@ -93,7 +94,11 @@ TEST(ForwardKinematics, RestPostureOfAChainIsWhereTheSpecSaysAndRotatesAsExpecte
   spec.root_segment = "base";
   spec.root_position = Vec3(0, 1, 0);
   spec.segments = {{"base", 1, Vec3::Zero()}, {"arm", 1, Vec3::Zero()}};
-  spec.joints = {{"shoulder", "base", "arm", Vec3(0, 0.5, 0), Quat::Identity(),
+  spec.joints = {{"shoulder",
+                  "base",
+                  "arm",
+                  Vec3(0, 0.5, 0),
+                  Quat::Identity(),
                   {{"flex", DofKind::kRotation, -Vec3::UnitX(), -3, 3, 0}}}};
   spec.sites = {{"hand", "arm", Vec3(0, -0.6, 0), Quat::Identity()}};
   const Model model = build_model(spec);

@@ -13,11 +13,20 @@ FigureSpec small_spec() {
   FigureSpec spec;
   spec.name = "small";
   spec.root_segment = "base";
-  spec.segments = {{"base", 1.0, Vec3::Zero()}, {"a", 2.0, Vec3(0, 0.1, 0)}, {"b", 1.0, Vec3::Zero()}};
-  JointSpec ja{"ja", "base", "a", Vec3(0, 0.5, 0), Quat::Identity(),
+  spec.segments = {
+      {"base", 1.0, Vec3::Zero()}, {"a", 2.0, Vec3(0, 0.1, 0)}, {"b", 1.0, Vec3::Zero()}};
+  JointSpec ja{"ja",
+               "base",
+               "a",
+               Vec3(0, 0.5, 0),
+               Quat::Identity(),
                {{"x", DofKind::kRotation, Vec3::UnitX(), -1.0, 1.0, 0.0},
                 {"y", DofKind::kRotation, Vec3::UnitY(), -1.0, 1.0, 0.0}}};
-  JointSpec jb{"jb", "a", "b", Vec3(0, 0.4, 0), Quat::Identity(),
+  JointSpec jb{"jb",
+               "a",
+               "b",
+               Vec3(0, 0.4, 0),
+               Quat::Identity(),
                {{"slide", DofKind::kTranslation, Vec3::UnitY(), -0.1, 0.1, 0.0}}};
   // Listed child-first, to check that build_model orders joints parents-first.
   spec.joints = {jb, ja};
@@ -50,7 +59,8 @@ TEST_P(BadFigureTest, NamesTheFieldAndTheProblem) {
 INSTANTIATE_TEST_SUITE_P(
     Model, BadFigureTest,
     ::testing::Values(
-        BadSpecCase{"non-unit axis", [](FigureSpec& s) { s.joints[1].dofs[1].axis = Vec3(0, 2, 0); },
+        BadSpecCase{"non-unit axis",
+                    [](FigureSpec& s) { s.joints[1].dofs[1].axis = Vec3(0, 2, 0); },
                     "joints[1].dofs[1].axis", "not a unit vector"},
         BadSpecCase{"unknown parent", [](FigureSpec& s) { s.joints[0].parent = "nowhere"; },
                     "joints[0].parent", "unknown segment 'nowhere'"},
@@ -88,12 +98,14 @@ INSTANTIATE_TEST_SUITE_P(
                     },
                     "joints[2].child", "already the child"},
         BadSpecCase{"disconnected",
-                    [](FigureSpec& s) { s.segments.push_back({"lonely", 1.0, Vec3::Zero()}); },
+                    [](FigureSpec& s) {
+                      s.segments.push_back({"lonely", 1.0, Vec3::Zero()});
+                    },
                     "segments[3]", "not reached from the root"},
         BadSpecCase{"root as child", [](FigureSpec& s) { s.joints[0].child = "base"; },
                     "joints[0].child", "root segment"},
-        BadSpecCase{"unknown root", [](FigureSpec& s) { s.root_segment = "sky"; },
-                    "root_segment", "unknown segment 'sky'"},
+        BadSpecCase{"unknown root", [](FigureSpec& s) { s.root_segment = "sky"; }, "root_segment",
+                    "unknown segment 'sky'"},
         BadSpecCase{"bad quaternion",
                     [](FigureSpec& s) { s.joints[0].orientation = Quat(2, 0, 0, 0); },
                     "joints[0].orientation", "not a unit quaternion"},
@@ -104,7 +116,10 @@ INSTANTIATE_TEST_SUITE_P(
                     "unknown site 'nope'"},
         BadSpecCase{"empty name", [](FigureSpec& s) { s.segments[0].name = ""; },
                     "segments[0].name", "empty name"},
-        BadSpecCase{"bad group", [](FigureSpec& s) { s.groups["g"] = {"ja", "zz"}; },
+        BadSpecCase{"bad group",
+                    [](FigureSpec& s) {
+                      s.groups["g"] = {"ja", "zz"};
+                    },
                     "groups.g[1]", "unknown name 'zz'"},
         BadSpecCase{"infinite joint position",
                     [](FigureSpec& s) { s.joints[0].position.x() = INFINITY; },
