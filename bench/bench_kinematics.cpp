@@ -89,7 +89,7 @@ void BM_FkAndJacobianStack6(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(ev.energy_at(q[i ^= 1]));
     ev.linearize();
-    benchmark::DoNotOptimize(ws.J.data());
+    benchmark::DoNotOptimize(ws.J_storage.data());
   }
   state.counters["rows"] = ev.rows();
   state.counters["constraints"] = static_cast<double>(cs.size());

@@ -2,34 +2,39 @@
 
 #include <cmath>
 
+#include "kinematics/sincos.hpp"
+
 namespace stance {
 namespace {
 
 // R <- R * Rot(axis, angle), given cos and sin of the angle; cheap for the +-X/Y/Z axes.
-inline void rotate_by(Mat3& R, AxisClass axis_class, double sign, const Vec3& axis, double c,
-                      double s) {
+// Columns a, b of R become c a + s b and c b - s a: R <- R * (rotation about the third axis).
+[[gnu::always_inline]] inline void rotate_columns(Mat3& R, int a, int b, double c, double s) {
+  double* ca = R.data() + 3 * a;
+  double* cb = R.data() + 3 * b;
+  for (int i = 0; i < 3; ++i) {
+    const double x = ca[i], y = cb[i];
+    ca[i] = c * x + s * y;
+    cb[i] = c * y - s * x;
+  }
+}
+
+// R <- R * Rot(axis, angle), given cos and sin of the angle; cheap for the +-X/Y/Z axes.
+[[gnu::always_inline]] inline void rotate_by(Mat3& R, AxisClass axis_class, double sign,
+                                             const Vec3& axis, double c, double s) {
   s *= sign;
   switch (axis_class) {
-    case AxisClass::kX: {
-      const Vec3 c1 = R.col(1), c2 = R.col(2);
-      R.col(1) = c * c1 + s * c2;
-      R.col(2) = c * c2 - s * c1;
-      return;
-    }
-    case AxisClass::kY: {
-      const Vec3 c0 = R.col(0), c2 = R.col(2);
-      R.col(0) = c * c0 - s * c2;
-      R.col(2) = c * c2 + s * c0;
-      return;
-    }
-    case AxisClass::kZ: {
-      const Vec3 c0 = R.col(0), c1 = R.col(1);
-      R.col(0) = c * c0 + s * c1;
-      R.col(1) = c * c1 - s * c0;
-      return;
-    }
+    case AxisClass::kX:
+      rotate_columns(R, 1, 2, c, s);
+      return;  // Rx: y' = c y + s z
+    case AxisClass::kY:
+      rotate_columns(R, 2, 0, c, s);
+      return;  // Ry: z' = c z + s x
+    case AxisClass::kZ:
+      rotate_columns(R, 0, 1, c, s);
+      return;  // Rz: x' = c x + s y
     case AxisClass::kGeneral: {
-      // Rodrigues: Rot = c I + s [a]x + (1 - c) a a^T, with s already signed (sign is 1 here).
+      // Rodrigues: Rot = c I + s [a]x + (1 - c) a a^T (sign is 1 for a general axis).
       Mat3 K;
       K << 0.0, -axis.z(), axis.y(), axis.z(), 0.0, -axis.x(), -axis.y(), axis.x(), 0.0;
       const Mat3 rot = c * Mat3::Identity() + s * K + (1.0 - c) * axis * axis.transpose();
@@ -41,7 +46,7 @@ inline void rotate_by(Mat3& R, AxisClass axis_class, double sign, const Vec3& ax
 
 // Walks joint j's DOFs from its world frame X_WJ: records each DOF's world axis and anchor and
 // returns the child frame X_WC.
-inline Pose walk_dofs(const Model& model, Data& data, int j, Pose X) {
+[[gnu::always_inline]] inline Pose walk_dofs(const Model& model, Data& data, int j, Pose X) {
   const int begin = model.dof_begin[j];
   const int end = begin + model.dof_count[j];
   for (int k = begin; k < end; ++k) {
@@ -82,7 +87,7 @@ void forward_kinematics(const Model& model, Data& data) {
   // Sine and cosine of every rotation DOF whose value changed since they were last computed.
   for (int k = 0; k < model.ndofs(); ++k) {
     if (model.dof_kind[k] == DofKind::kRotation && data.q[k] != data.q_trig[k]) {
-      ::sincos(data.q[k], &data.dof_sin[k], &data.dof_cos[k]);
+      sin_cos(data.q[k], data.dof_sin[k], data.dof_cos[k]);
       data.q_trig[k] = data.q[k];
     }
   }

@@ -39,7 +39,7 @@ bool damped_step(ProblemEvaluator& ev, double lambda) {
   const int m = ev.rows();
   const double mu = ev.posture_weight();
   const double s = 1.0 / (mu + lambda);
-  const auto J = ws.J.topRows(m);
+  const auto J = ws.jacobian(m);
   auto G = ws.JL.topLeftCorner(m, m);  // G over the free DOFs of this step
   auto A = ws.A.topLeftCorner(m, m);
   auto e = ws.y.head(m);

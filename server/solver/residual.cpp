@@ -139,78 +139,148 @@ void constraint_residual(const Model& model, const Data& data, const Constraint&
   }
 }
 
+namespace {
+
+// Calls f(k, v, w) for every DOF k between the root and `segment`, with v the linear velocity of
+// the world point p_W and w the angular velocity that a unit rate of DOF k gives the segment.
+template <typename F>
+inline void for_each_path_dof(const Model& model, const Data& data, int segment, const Vec3& p_W,
+                              F&& f) {
+  for (int s = segment; data.segment_up_joint[s] >= 0;) {
+    const int j = data.segment_up_joint[s];
+    const bool reversed = data.joint_reversed[j] != 0;
+    const int begin = model.dof_begin[j];
+    const double sign = reversed ? -1.0 : 1.0;
+    for (int k = begin; k < begin + model.dof_count[j]; ++k) {
+      const double* a = data.dof_axis_W.data() + 3 * k;
+      const Vec3 u(sign * a[0], sign * a[1], sign * a[2]);
+      if (model.dof_kind[k] == DofKind::kRotation) {
+        const double* o = data.dof_anchor_W.data() + 3 * k;
+        const double dx = p_W.x() - o[0], dy = p_W.y() - o[1], dz = p_W.z() - o[2];
+        f(k, Vec3(u.y() * dz - u.z() * dy, u.z() * dx - u.x() * dz, u.x() * dy - u.y() * dx), u);
+      } else {
+        f(k, u, Vec3::Zero());
+      }
+    }
+    s = reversed ? model.joint_child[j] : model.joint_parent[j];
+  }
+}
+
+// J_k = Mv v_k (+ Mw w_k when Angular) for every DOF k on the path, with fixed-size M-row maps.
+template <int M, bool Angular>
+inline void fill_path_columns(const Model& model, const Data& data, int segment, const Vec3& p_W,
+                              const Eigen::Matrix<double, 6, 3>& Mv,
+                              const Eigen::Matrix<double, 6, 3>& Mw,
+                              Eigen::Ref<Eigen::MatrixXd> J) {
+  const Eigen::Matrix<double, M, 3> mv = Mv.topRows<M>();
+  const Eigen::Matrix<double, M, 3> mw = Mw.topRows<M>();
+  for_each_path_dof(model, data, segment, p_W, [&](int k, const Vec3& v, const Vec3& w) {
+    Eigen::Matrix<double, M, 1> col = mv * v;
+    if constexpr (Angular) col.noalias() += mw * w;
+    for (int i = 0; i < M; ++i) J(i, k) = col[i];
+  });
+}
+
+}  // namespace
+
 void constraint_residual_jacobian(const Model& model, const Data& data, const Constraint& c,
                                   ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
-                                  Eigen::Ref<Eigen::MatrixXd> J) {
+                                  Eigen::Ref<Eigen::MatrixXd> J, double scale) {
+  J.setZero();
+  constraint_residual_jacobian_zeroed(model, data, c, scratch, r, J, scale);
+}
+
+void constraint_residual_jacobian_zeroed(const Model& model, const Data& data, const Constraint& c,
+                                         ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
+                                         Eigen::Ref<Eigen::MatrixXd> J, double scale) {
   constraint_residual(model, data, c, r);
+  const int m = residual_size(c.kind);
   switch (c.kind) {
     case ConstraintKind::kComOverPoint:
-      if (!scratch.com_cached) com_jacobian(model, data, scratch.J_com);
-      scratch.com_cached = true;
-      J.row(0) = scratch.J_com.row(0);
-      J.row(1) = scratch.J_com.row(2);
-      break;
     case ConstraintKind::kComAtPoint:
       if (!scratch.com_cached) com_jacobian(model, data, scratch.J_com);
       scratch.com_cached = true;
-      J.topRows<3>() = scratch.J_com;
+      if (c.kind == ConstraintKind::kComAtPoint) {
+        J.topRows<3>() = scale * scratch.J_com;
+      } else {
+        J.row(0) = scale * scratch.J_com.row(0);
+        J.row(1) = scale * scratch.J_com.row(2);
+      }
       break;
     case ConstraintKind::kDofValue:
-      J.row(0).setZero();
-      J(0, c.dof) = 1.0;
+      J(0, c.dof) = scale;
       break;
     default: {
-      if (scratch.site_cached != c.site) site_jacobian(model, data, c.site, scratch.J_site);
-      scratch.site_cached = c.site;
-      const auto Jv = scratch.J_site.topRows<3>();
-      const auto Jw = scratch.J_site.bottomRows<3>();
+      // Every site kind's Jacobian is J_k = Mv v_k + Mw w_k, column by column along the path,
+      // with (v_k, w_k) the site's linear and angular velocity per unit rate of DOF k.
       const Pose X_WSite = site_pose(model, data, c.site);
+      Eigen::Matrix<double, 6, 3> Mv = Eigen::Matrix<double, 6, 3>::Zero();
+      Eigen::Matrix<double, 6, 3> Mw = Eigen::Matrix<double, 6, 3>::Zero();
       switch (c.kind) {
         case ConstraintKind::kPosition:
-          J.topRows<3>() = Jv;
+          Mv.topRows<3>().setIdentity();
           break;
         case ConstraintKind::kOrientation:
         case ConstraintKind::kPose: {
           // d vec(q_err) = 1/2 (w I - [vec]x) R_goal^T omega.
           const Quat q_err = orientation_error(c.target_rotation, X_WSite.R);
-          const Mat3 A = c.length_scale * (q_err.w() * Mat3::Identity() - skew(q_err.vec())) *
-                         c.target_rotation.transpose();
           const int at = c.kind == ConstraintKind::kPose ? 3 : 0;
-          if (at == 3) J.topRows<3>() = Jv;
-          J.middleRows<3>(at).noalias() = A * Jw;
+          if (at == 3) Mv.topRows<3>().setIdentity();
+          Mw.middleRows<3>(at) = c.length_scale *
+                                 (q_err.w() * Mat3::Identity() - skew(q_err.vec())) *
+                                 c.target_rotation.transpose();
           break;
         }
-        case ConstraintKind::kAxisAlign: {
+        case ConstraintKind::kAxisAlign:
           // d(R a) = omega x (R a) = -[R a]x omega.
-          const Vec3 e = X_WSite.R * c.site_axis;
-          J.topRows<3>().noalias() = (-c.length_scale * skew(e)) * Jw;
+          Mw.topRows<3>() = -c.length_scale * skew(X_WSite.R * c.site_axis);
           break;
-        }
         case ConstraintKind::kAim: {
           const Vec3 v = c.target_position - X_WSite.p;
           const double len = v.norm();
-          if (len < 1e-9) {
-            J.topRows<3>().setZero();
-            break;
-          }
+          if (len < 1e-9) return;  // degenerate: the residual is zero, so is its Jacobian
           // d(v / |v|) = -(I - n n^T) / |v| d p;  d(R a) = -[R a]x omega.
           const Vec3 n = v / len;
-          const Mat3 P = (Mat3::Identity() - n * n.transpose()) * (-c.length_scale / len);
-          const Mat3 S = c.length_scale * skew(X_WSite.R * c.site_axis);
-          J.topRows<3>().noalias() = P * Jv;
-          J.topRows<3>().noalias() += S * Jw;
+          Mv.topRows<3>() = (Mat3::Identity() - n * n.transpose()) * (-c.length_scale / len);
+          Mw.topRows<3>() = c.length_scale * skew(X_WSite.R * c.site_axis);
           break;
         }
         case ConstraintKind::kPointOnPlane:
-          J.row(0).noalias() = c.target_axis.transpose() * Jv;
+          Mv.row(0) = c.target_axis.transpose();
           break;
         case ConstraintKind::kPointOnLine: {
           Vec3 b1, b2;
           orthonormal_basis(c.target_axis, b1, b2);
-          J.row(0).noalias() = b1.transpose() * Jv;
-          J.row(1).noalias() = b2.transpose() * Jv;
+          Mv.row(0) = b1.transpose();
+          Mv.row(1) = b2.transpose();
           break;
         }
+        default:
+          STANCE_ASSERT(false);
+      }
+      Mv *= scale;
+      Mw *= scale;
+      const int segment = model.site_segment[c.site];
+      switch (m) {
+        case 1:
+          fill_path_columns<1, false>(model, data, segment, X_WSite.p, Mv, Mw, J);
+          break;
+        case 2:
+          fill_path_columns<2, false>(model, data, segment, X_WSite.p, Mv, Mw, J);
+          break;
+        case 3:
+          if (c.kind == ConstraintKind::kPosition) {  // the common case: J_k = scale v_k
+            for_each_path_dof(model, data, segment, X_WSite.p,
+                              [&](int k, const Vec3& v, const Vec3&) {
+                                for (int i = 0; i < 3; ++i) J(i, k) = scale * v[i];
+                              });
+          } else {
+            fill_path_columns<3, true>(model, data, segment, X_WSite.p, Mv, Mw, J);
+          }
+          break;
+        case 6:
+          fill_path_columns<6, true>(model, data, segment, X_WSite.p, Mv, Mw, J);
+          break;
         default:
           STANCE_ASSERT(false);
       }

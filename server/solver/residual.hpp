@@ -14,17 +14,11 @@ namespace stance {
 
 /// Scratch the residual Jacobians need, sized from a model once.
 struct ResidualScratch {
-  explicit ResidualScratch(const Model& model)
-      : J_site(6, model.ndofs()), J_com(3, model.ndofs()) {}
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J_site;  ///< 6 x ndofs site Jacobian
-  Eigen::Matrix3Xd J_com;                           ///< 3 x ndofs centre-of-mass Jacobian
-  int site_cached = -1;     ///< site whose Jacobian J_site holds for the current posture, or -1
+  explicit ResidualScratch(const Model& model) : J_com(3, model.ndofs()) {}
+  Eigen::Matrix3Xd J_com;   ///< 3 x ndofs centre-of-mass Jacobian
   bool com_cached = false;  ///< whether J_com holds for the current posture
-  /// Forgets the cached Jacobians; call whenever the posture (forward kinematics) changes.
-  void invalidate() {
-    site_cached = -1;
-    com_cached = false;
-  }
+  /// Forgets the cached Jacobian; call whenever the posture (forward kinematics) changes.
+  void invalidate() { com_cached = false; }
 };
 
 /// How far a constraint is from its goal, in natural units.
@@ -45,12 +39,19 @@ void validate_constraint(const Model& model, const Constraint& c, std::string_vi
 void constraint_residual(const Model& model, const Data& data, const Constraint& c,
                          Eigen::Ref<Eigen::VectorXd> r);
 
-/// Unweighted residual and its Jacobian (rows x ndofs, overwritten; columns outside the
-/// constraint's DOF mask are zero). Needs forward_kinematics and center_of_mass. Reuses the site
-/// or COM Jacobian cached in `scratch` (call scratch.invalidate() after the posture changes).
+/// As constraint_residual_jacobian, for a J that is already zero: only the columns of DOFs the
+/// constraint depends on are written (the solver zeroes its whole Jacobian stack at once).
+void constraint_residual_jacobian_zeroed(const Model& model, const Data& data, const Constraint& c,
+                                         ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
+                                         Eigen::Ref<Eigen::MatrixXd> J, double scale = 1.0);
+
+/// Unweighted residual and its Jacobian times `scale` (rows x ndofs, overwritten; columns
+/// outside the constraint's DOF mask are zero). Needs forward_kinematics and center_of_mass.
+/// Reuses the COM Jacobian cached in `scratch` (call scratch.invalidate() after the posture
+/// changes). No allocation.
 void constraint_residual_jacobian(const Model& model, const Data& data, const Constraint& c,
                                   ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
-                                  Eigen::Ref<Eigen::MatrixXd> J);
+                                  Eigen::Ref<Eigen::MatrixXd> J, double scale = 1.0);
 
 /// The error of a constraint given its unweighted residual.
 ConstraintError constraint_error(const Model& model, const Constraint& c,

@@ -62,7 +62,7 @@ void SolverWorkspace::reserve(int rows, int nconstraints) {
     r_raw.setZero(rows);
     r_eval.setZero(rows);
     y.setZero(rows);
-    J.setZero(rows, n);
+    J_storage.setZero(static_cast<Eigen::Index>(rows) * n);
     G.setZero(rows, rows);
     JL.setZero(rows, rows);
     A.setZero(rows, rows);
@@ -156,22 +156,23 @@ double ProblemEvaluator::energy_at(const Eigen::VectorXd& q) {
 
 void ProblemEvaluator::linearize() {
   ws_.scratch.invalidate();  // the posture changed since the cached Jacobians were made
+  auto J = ws_.jacobian(rows_);
+  J.setZero();  // one contiguous clear; each constraint then writes its path columns
   for (std::size_t i = 0; i < constraints_.size(); ++i) {
     const Constraint& c = constraints_[i];
     const int at = ws_.row_of[i];
     const int m = residual_size(c.kind);
     auto r_raw = ws_.r_raw.segment(at, m);
-    auto J = ws_.J.middleRows(at, m);
-    constraint_residual_jacobian(model_, data_, c, ws_.scratch, r_raw, J);
     const double sw = std::sqrt(c.weight);
+    constraint_residual_jacobian_zeroed(model_, data_, c, ws_.scratch, r_raw, J.middleRows(at, m),
+                                        sw);
     ws_.r.segment(at, m) = sw * r_raw;
-    J *= sw;
   }
   ws_.G_valid = false;
 }
 
 void ProblemEvaluator::gradient(const Eigen::VectorXd& q, Eigen::VectorXd& grad) const {
-  grad.noalias() = 2.0 * ws_.J.topRows(rows_).transpose() * ws_.r.head(rows_);
+  grad.noalias() = 2.0 * ws_.jacobian(rows_).transpose() * ws_.r.head(rows_);
   if (mu_ > 0.0) {
     grad.array() += 2.0 * mu_ * ws_.rigidity2.array() * (q - ws_.q0).array();
   }

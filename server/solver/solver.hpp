@@ -76,16 +76,21 @@ struct SolverWorkspace {
   /// Grows the row-sized buffers to at least `rows` (allocates only when growing).
   void reserve(int rows, int nconstraints);
 
-  ResidualScratch scratch;  ///< site / COM Jacobians
-  Eigen::VectorXd r;        ///< [rows] weighted residual stack sqrt(w) r
-  Eigen::VectorXd r_raw;    ///< [rows] unweighted residuals at the linearized posture
-  Eigen::VectorXd r_eval;   ///< [rows] unweighted residuals of the last energy evaluation
-  Eigen::MatrixXd J;        ///< [rows x ndofs] weighted Jacobian stack
-  Eigen::MatrixXd A;        ///< [rows x rows] LM normal matrix (dual form)
-  Eigen::VectorXd y;        ///< [rows] LM dual variable
-  Eigen::MatrixXd G;        ///< [rows x rows] J diag(1 / rho^2) J^T, lower triangle
-  bool G_valid = false;     ///< whether G belongs to the current linearisation
-  Eigen::MatrixXd JL;       ///< [rows x rows] G over the free DOFs of an LM step
+  ResidualScratch scratch;    ///< site / COM Jacobians
+  Eigen::VectorXd r;          ///< [rows] weighted residual stack sqrt(w) r
+  Eigen::VectorXd r_raw;      ///< [rows] unweighted residuals at the linearized posture
+  Eigen::VectorXd r_eval;     ///< [rows] unweighted residuals of the last energy evaluation
+  Eigen::VectorXd J_storage;  ///< capacity for the weighted Jacobian stack
+  /// The weighted Jacobian stack, rows x ndofs with no padding (leading dimension = rows), so
+  /// that it is one contiguous block however many rows the problem has.
+  Eigen::Map<Eigen::MatrixXd> jacobian(int rows) {
+    return Eigen::Map<Eigen::MatrixXd>(J_storage.data(), rows, q.size());
+  }
+  Eigen::MatrixXd A;     ///< [rows x rows] LM normal matrix (dual form)
+  Eigen::VectorXd y;     ///< [rows] LM dual variable
+  Eigen::MatrixXd G;     ///< [rows x rows] J diag(1 / rho^2) J^T, lower triangle
+  bool G_valid = false;  ///< whether G belongs to the current linearisation
+  Eigen::MatrixXd JL;    ///< [rows x rows] G over the free DOFs of an LM step
   Eigen::VectorXd q0, q, q_trial, dq, dq_fixed, lambda_inv, rigidity2, grad, grad_trial, d;
   Eigen::MatrixXd H;                ///< [ndofs x ndofs] BFGS inverse-Hessian approximation
   Eigen::VectorXd Hy;               ///< [ndofs] BFGS scratch
