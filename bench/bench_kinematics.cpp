@@ -85,15 +85,17 @@ void BM_FkAndJacobianStack6(benchmark::State& state) {
   detail::ProblemEvaluator ev(model, data, cs, options, ws);
   const Eigen::VectorXd q[2] = {random_posture(model, 1), random_posture(model, 2)};
   int i = 0;
-  const long allocations = g_allocations.load();
+  long allocations = 0;
   for (auto _ : state) {
+    const long before = g_allocations.load(std::memory_order_relaxed);
     benchmark::DoNotOptimize(ev.energy_at(q[i ^= 1]));
     ev.linearize();
+    allocations += g_allocations.load(std::memory_order_relaxed) - before;
     benchmark::DoNotOptimize(ws.J_storage.data());
   }
   state.counters["rows"] = ev.rows();
   state.counters["constraints"] = static_cast<double>(cs.size());
-  state.counters["allocs"] = static_cast<double>(g_allocations.load() - allocations);
+  state.counters["allocs"] = static_cast<double>(allocations);
 }
 BENCHMARK(BM_FkAndJacobianStack6);
 

@@ -44,27 +44,69 @@ namespace {
   }
 }
 
+// R (column-major 3 x 3) <- R * Rot(e_axis, angle) for a coordinate axis, given cos and the
+// signed sin; the axis's own column is unchanged.
+template <int Axis>
+[[gnu::always_inline]] inline void rotate_about(double* R, double c, double s) {
+  constexpr int a = (Axis + 1) % 3, b = (Axis + 2) % 3;
+  for (int i = 0; i < 3; ++i) {
+    const double x = R[3 * a + i], y = R[3 * b + i];
+    R[3 * a + i] = c * x + s * y;
+    R[3 * b + i] = c * y - s * x;
+  }
+}
+
 // Walks joint j's DOFs from its world frame X_WJ: records each DOF's world axis and anchor and
-// returns the child frame X_WC.
-[[gnu::always_inline]] inline Pose walk_dofs(const Model& model, Data& data, int j, Pose X) {
+// returns the child frame X_WC. Scalar code on a local frame, so that the axis written for a DOF
+// is never re-read through a wider load than the one that stored it.
+[[gnu::always_inline]] inline Pose walk_dofs(const Model& model, Data& data, int j,
+                                             const Pose& X_WJ) {
+  double R[9], p[3];
+  for (int i = 0; i < 9; ++i) R[i] = X_WJ.R.data()[i];
+  for (int i = 0; i < 3; ++i) p[i] = X_WJ.p[i];
   const int begin = model.dof_begin[j];
   const int end = begin + model.dof_count[j];
   for (int k = begin; k < end; ++k) {
-    if (model.dof_axis_class[k] == AxisClass::kGeneral) {
-      data.dof_axis_W.col(k).noalias() = X.R * model.dof_axis[k];
-    } else {
-      data.dof_axis_W.col(k) =
-          model.dof_axis_sign[k] * X.R.col(static_cast<int>(model.dof_axis_class[k]));
+    double* axis = data.dof_axis_W.data() + 3 * k;
+    double* anchor = data.dof_anchor_W.data() + 3 * k;
+    for (int i = 0; i < 3; ++i) anchor[i] = p[i];
+    const AxisClass axis_class = model.dof_axis_class[k];
+    const double sign = model.dof_axis_sign[k];
+    const bool rotation = model.dof_kind[k] == DofKind::kRotation;
+    const double c = data.dof_cos[k], s = sign * data.dof_sin[k];
+    // Constant column indices in every branch keep R in registers.
+    switch (axis_class) {
+      case AxisClass::kX:
+        for (int i = 0; i < 3; ++i) axis[i] = sign * R[i];
+        if (rotation) rotate_about<0>(R, c, s);
+        break;
+      case AxisClass::kY:
+        for (int i = 0; i < 3; ++i) axis[i] = sign * R[3 + i];
+        if (rotation) rotate_about<1>(R, c, s);
+        break;
+      case AxisClass::kZ:
+        for (int i = 0; i < 3; ++i) axis[i] = sign * R[6 + i];
+        if (rotation) rotate_about<2>(R, c, s);
+        break;
+      case AxisClass::kGeneral: {
+        const Vec3& a = model.dof_axis[k];
+        for (int i = 0; i < 3; ++i) axis[i] = R[i] * a.x() + R[3 + i] * a.y() + R[6 + i] * a.z();
+        if (rotation) {
+          Mat3 Rm = Eigen::Map<const Mat3>(R);
+          rotate_by(Rm, axis_class, 1.0, a, data.dof_cos[k], data.dof_sin[k]);
+          for (int i = 0; i < 9; ++i) R[i] = Rm.data()[i];
+        }
+        break;
+      }
     }
-    data.dof_anchor_W.col(k) = X.p;
-    if (model.dof_kind[k] == DofKind::kRotation) {
-      rotate_by(X.R, model.dof_axis_class[k], model.dof_axis_sign[k], model.dof_axis[k],
-                data.dof_cos[k], data.dof_sin[k]);
-    } else {
-      X.p += data.dof_axis_W.col(k) * data.q[k];
+    if (!rotation) {
+      for (int i = 0; i < 3; ++i) p[i] += axis[i] * data.q[k];
     }
   }
-  return X;
+  Pose X_WC;
+  for (int i = 0; i < 9; ++i) X_WC.R.data()[i] = R[i];
+  for (int i = 0; i < 3; ++i) X_WC.p[i] = p[i];
+  return X_WC;
 }
 
 }  // namespace

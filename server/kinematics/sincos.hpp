@@ -8,8 +8,36 @@
 
 namespace stance {
 
+// sin(z) and cos(z) for |z| <= pi/4: Cephes' minimax polynomials.
+inline void sin_cos_octant(double z, double& s, double& c) {
+  const double zz = z * z;
+  s = z + z * zz *
+              (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
+                  2.75573136213857245213e-6) *
+                     zz -
+                 1.98412698295895385996e-4) *
+                    zz +
+                8.33333333332211858878e-3) *
+                   zz -
+               1.66666666666666307295e-1);
+  c = 1.0 - 0.5 * zz +
+      zz * zz *
+          (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
+              2.75573141792967388112e-7) *
+                 zz +
+             2.48015872888517045348e-5) *
+                zz -
+            1.38888888888730564116e-3) *
+               zz +
+           4.16666666666665929218e-2);
+}
+
 inline void sin_cos(double x, double& s, double& c) {
   const double ax = std::fabs(x);
+  if (ax <= 0.785398163397448279) {  // most joint angles: no reduction needed
+    sin_cos_octant(x, s, c);
+    return;
+  }
   if (!(ax < 1e6)) {
     s = std::sin(x);
     c = std::cos(x);
@@ -27,26 +55,8 @@ inline void sin_cos(double x, double& s, double& c) {
     y += 1.0;
   }
   const double z = ((ax - y * kDP1) - y * kDP2) - y * kDP3;
-  const double zz = z * z;
-  const double sz = z + z * zz *
-                            (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
-                                2.75573136213857245213e-6) *
-                                   zz -
-                               1.98412698295895385996e-4) *
-                                  zz +
-                              8.33333333332211858878e-3) *
-                                 zz -
-                             1.66666666666666307295e-1);
-  const double cz = 1.0 - 0.5 * zz +
-                    zz * zz *
-                        (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
-                            2.75573141792967388112e-7) *
-                               zz +
-                           2.48015872888517045348e-5) *
-                              zz -
-                          1.38888888888730564116e-3) *
-                             zz +
-                         4.16666666666665929218e-2);
+  double sz, cz;
+  sin_cos_octant(z, sz, cz);
   // Quarter turns: sin(z + k pi/2), cos(z + k pi/2).
   double sa, ca;
   switch (j & 7) {

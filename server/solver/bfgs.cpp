@@ -52,18 +52,7 @@ void minimize_bfgs(ProblemEvaluator& ev, SolveResult& result) {
   bool data_at_q = true;
   int slow_steps = 0;
   for (;;) {
-    if (ev.report(result)) {
-      result.status = SolveStatus::kConverged;
-      break;
-    }
-    if (result.iterations >= options.max_iterations) {
-      result.status = SolveStatus::kIterationLimit;
-      break;
-    }
-    if (ev.out_of_time()) {
-      result.status = SolveStatus::kTimeLimit;
-      break;
-    }
+    if (ev.stop_before_iteration(result)) break;
     ++result.iterations;
     // Active set: DOFs at a bound with the descent direction pointing out of the box.
     // H keeps its block on the DOFs that stay free: a DOF joining the active set loses its row
@@ -155,12 +144,7 @@ void minimize_bfgs(ProblemEvaluator& ev, SolveResult& result) {
       break;
     }
   }
-  if (!data_at_q) {
-    energy = ev.energy_at(ws.q);
-    ev.linearize();
-    ev.report(result);
-  }
-  result.energy = energy;
+  result.energy = data_at_q ? energy : ev.return_to(ws.q, result);
 }
 
 }  // namespace stance::detail

@@ -107,18 +107,7 @@ void minimize_levenberg_marquardt(ProblemEvaluator& ev, SolveResult& result) {
   bool data_at_q = true;  // data holds the kinematics of ws.q (not of a rejected trial)
   int slow_steps = 0;
   for (;;) {
-    if (ev.report(result)) {
-      result.status = SolveStatus::kConverged;
-      break;
-    }
-    if (result.iterations >= options.max_iterations) {
-      result.status = SolveStatus::kIterationLimit;
-      break;
-    }
-    if (ev.out_of_time()) {
-      result.status = SolveStatus::kTimeLimit;
-      break;
-    }
+    if (ev.stop_before_iteration(result)) break;
     ++result.iterations;
     // Far from the goal the linearisation is poor and long steps only slam joints into their
     // limits: while the step moves some DOF by more than kMaxStep, damp harder (Levenberg's
@@ -176,12 +165,7 @@ void minimize_levenberg_marquardt(ProblemEvaluator& ev, SolveResult& result) {
       }
     }
   }
-  if (!data_at_q) {
-    energy = ev.energy_at(ws.q);
-    ev.linearize();
-    ev.report(result);
-  }
-  result.energy = energy;
+  result.energy = data_at_q ? energy : ev.return_to(ws.q, result);
 }
 
 }  // namespace stance::detail

@@ -30,6 +30,12 @@ class ProblemEvaluator {
   /// The same at the posture of the last energy_at. When true, it also makes that posture the
   /// linearized one for reporting (ws.r_raw), without computing the Jacobian.
   bool report_trial(SolveResult& result);
+  /// The checks at the top of every iteration: sets result.status and returns true when every
+  /// goal is met (at the linearized posture), the iteration cap is reached or time is up.
+  bool stop_before_iteration(SolveResult& result);
+  /// Evaluates and linearizes at q (after a rejected trial left data elsewhere), refreshes the
+  /// reports and returns E(q).
+  double return_to(const Eigen::VectorXd& q, SolveResult& result);
   /// Whether the wall-clock cap is exceeded.
   bool out_of_time() const;
   double seconds() const;

@@ -209,6 +209,26 @@ bool ProblemEvaluator::fill_reports(const Eigen::VectorXd& residuals, SolveResul
   return all;
 }
 
+bool ProblemEvaluator::stop_before_iteration(SolveResult& result) {
+  if (report(result)) {
+    result.status = SolveStatus::kConverged;
+  } else if (result.iterations >= options_.max_iterations) {
+    result.status = SolveStatus::kIterationLimit;
+  } else if (out_of_time()) {
+    result.status = SolveStatus::kTimeLimit;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+double ProblemEvaluator::return_to(const Eigen::VectorXd& q, SolveResult& result) {
+  const double energy = energy_at(q);
+  linearize();
+  report(result);
+  return energy;
+}
+
 bool ProblemEvaluator::out_of_time() const { return seconds() >= options_.max_seconds; }
 
 double ProblemEvaluator::seconds() const {
