@@ -53,8 +53,9 @@ def main():
     w("")
     w(f"- machine: {cpu_model()}, {ctx.get('num_cpus')} cores, {platform.system()} {platform.release()}")
     w(f"- compiler: {compiler()}")
-    w(f"- run: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}, library build type "
-      f"{ctx.get('library_build_type', '?')}")
+    w(f"- run: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}; Stance built Release "
+      f"(-O3, no -march); the Google Benchmark library is Debian's "
+      f"({ctx.get('library_build_type', '?')} build, which times but does not run the measured code)")
     w("")
     w("## Kinematics (default figure: 36 joints, 88 DOFs, 37 segments)")
     w("")
