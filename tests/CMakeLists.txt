@@ -15,6 +15,7 @@ target_include_directories(stance_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_
 add_subdirectory(unit/kinematics)
 add_subdirectory(unit/figure)
 add_subdirectory(unit/solver)
+add_subdirectory(unit/behavior)
 
 # The programs are tests too, failure paths included.
 add_test(NAME demo.reaches_with_feet_planted COMMAND stance-demo)

@@ -1,2 +1,7 @@
-add_library(stance_behavior standing.cpp)
+add_library(stance_behavior
+  standing.cpp
+  spine.cpp
+  support_polygon.cpp
+  posture_solver.cpp
+  manipulations.cpp)
 target_link_libraries(stance_behavior PUBLIC stance_solver)

@@ -58,7 +58,8 @@ void minimize_bfgs(ProblemEvaluator& ev, SolveResult& result) {
     // H keeps its block on the DOFs that stay free: a DOF joining the active set loses its row
     // and column, a released one restarts from its scaled diagonal.
     for (int k = 0; k < n; ++k) {
-      const bool active = (at_lower(model, ws.q, k) && ws.grad[k] > 0.0) ||
+      const bool active = (!options.frozen.empty() && options.frozen[k]) ||
+                          (at_lower(model, ws.q, k) && ws.grad[k] > 0.0) ||
                           (at_upper(model, ws.q, k) && ws.grad[k] < 0.0);
       if (active == static_cast<bool>(ws.fixed[k])) continue;
       ws.fixed[k] = active ? 1 : 0;

@@ -65,6 +65,7 @@ constexpr bool is_angular(ConstraintKind kind) {
 struct Constraint {
   ConstraintKind kind = ConstraintKind::kPosition;  ///< what the goal is
   int site = -1;                            ///< end-effector site id (all but COM and DOF kinds)
+  Vec3 site_point = Vec3::Zero();           ///< end-effector point in the site frame, m
   Vec3 target_position = Vec3::Zero();      ///< goal point in world, m
   Mat3 target_rotation = Mat3::Identity();  ///< goal frame R_W_goal (kOrientation, kPose)
   Vec3 site_axis = Vec3::UnitY();           ///< unit axis in the site frame (kAxisAlign, kAim)

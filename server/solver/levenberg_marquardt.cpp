@@ -39,6 +39,7 @@ bool damped_step(ProblemEvaluator& ev, double lambda) {
   const int m = ev.rows();
   const double mu = ev.posture_weight();
   const double s = 1.0 / (mu + lambda);
+  const std::vector<std::uint8_t>& frozen = ev.options().frozen;
   const auto J = ws.jacobian(m);
   auto G = ws.JL.topLeftCorner(m, m);  // G over the free DOFs of this step
   auto A = ws.A.topLeftCorner(m, m);
@@ -52,11 +53,13 @@ bool damped_step(ProblemEvaluator& ev, double lambda) {
     ws.G_valid = true;
   }
   G.triangularView<Eigen::Lower>() = ws.G.topLeftCorner(m, m);
-  // DOFs at a bound that the descent direction -J^T r pushes outward start held there.
+  // Frozen DOFs, and DOFs at a bound that the descent direction -J^T r pushes outward, start
+  // held where they are.
   ws.grad.noalias() = J.transpose() * ws.r.head(m);
   ws.dq_fixed.setZero();
   for (int k = 0; k < n; ++k) {
-    const bool held = (ws.q[k] <= model.dof_lower[k] && ws.grad[k] > 0.0) ||
+    const bool held = (!frozen.empty() && frozen[k]) ||
+                      (ws.q[k] <= model.dof_lower[k] && ws.grad[k] > 0.0) ||
                       (ws.q[k] >= model.dof_upper[k] && ws.grad[k] < 0.0);
     ws.fixed[k] = held ? 1 : 0;
     if (held) remove_column(J, k, 1.0 / ws.rigidity2[k], G);

@@ -30,6 +30,13 @@ Quat orientation_error(const Mat3& R_W_goal, const Mat3& R_W_site) {
   return q_err;
 }
 
+// The end effector's frame: the site's axes, at the constraint's point on the site.
+Pose effector_pose(const Model& model, const Data& data, const Constraint& c) {
+  Pose X = site_pose(model, data, c.site);
+  X.p += X.R * c.site_point;
+  return X;
+}
+
 bool uses_site(ConstraintKind kind) {
   return kind != ConstraintKind::kComOverPoint && kind != ConstraintKind::kComAtPoint &&
          kind != ConstraintKind::kDofValue;
@@ -61,6 +68,7 @@ void validate_constraint(const Model& model, const Constraint& c, std::string_vi
     if (!std::isfinite(c.dof_target)) fail("target", "not a finite number");
   }
   if (!c.target_position.allFinite()) fail("target", "not finite");
+  if (!c.site_point.allFinite()) fail("site_point", "not finite");
   if (!c.target_rotation.allFinite() ||
       !(c.target_rotation.transpose() * c.target_rotation).isApprox(Mat3::Identity(), 1e-6) ||
       c.target_rotation.determinant() < 0.0) {
@@ -97,7 +105,7 @@ void constraint_residual(const Model& model, const Data& data, const Constraint&
     default:
       break;
   }
-  const Pose X_WSite = site_pose(model, data, c.site);
+  const Pose X_WSite = effector_pose(model, data, c);
   switch (c.kind) {
     case ConstraintKind::kPosition:
       r.head<3>() = X_WSite.p - c.target_position;
@@ -213,7 +221,7 @@ void constraint_residual_jacobian_zeroed(const Model& model, const Data& data, c
     default: {
       // Every site kind's Jacobian is J_k = Mv v_k + Mw w_k, column by column along the path,
       // with (v_k, w_k) the site's linear and angular velocity per unit rate of DOF k.
-      const Pose X_WSite = site_pose(model, data, c.site);
+      const Pose X_WSite = effector_pose(model, data, c);
       Eigen::Matrix<double, 6, 3> Mv = Eigen::Matrix<double, 6, 3>::Zero();
       Eigen::Matrix<double, 6, 3> Mw = Eigen::Matrix<double, 6, 3>::Zero();
       switch (c.kind) {

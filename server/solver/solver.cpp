@@ -95,6 +95,9 @@ void validate_problem(const Model& model, std::span<const Constraint> constraint
       }
     }
   }
+  if (!options.frozen.empty() && static_cast<int>(options.frozen.size()) != model.ndofs()) {
+    throw FieldError("frozen", "needs one flag per dof");
+  }
   if (!(options.initial_damping > 0.0) || !std::isfinite(options.initial_damping)) {
     throw FieldError("initial_damping", "must be a finite number > 0");
   }

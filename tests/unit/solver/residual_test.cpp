@@ -35,6 +35,7 @@ std::vector<Constraint> every_kind(const Model& model, std::mt19937& rng) {
     c.dof = model.dof_id("elbow_right.flexion");
     c.dof_target = 0.4;
     c.length_scale = 0.3;
+    c.site_point = Vec3(0.02, -0.03, 0.05);  // an end-effector point off the site's origin
     cs.push_back(c);
   };
   for (ConstraintKind k :

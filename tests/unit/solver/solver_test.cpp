@@ -184,6 +184,24 @@ TEST_P(SolverMethods, DofMaskRestrictsWhatAConstraintMoves) {
   }
 }
 
+TEST_P(SolverMethods, FrozenDofsDoNotMoveAndTheOthersStillReach) {
+  const Model model = testing::human_model();
+  Data data(model);
+  Constraint reach;
+  reach.site = model.site_id("right_fingertip");
+  reach.target_position = site_pose(model, data, reach.site).p + Vec3(0.0, 0.1, 0.15);
+  SolverOptions o = options();
+  o.frozen.assign(model.ndofs(), 0);
+  for (int k = 0; k < 54; ++k) o.frozen[k] = 1;  // the whole spine, v1..v18
+  const Eigen::VectorXd q0 = data.q;
+  const SolveResult result = solve(model, data, std::span(&reach, 1), o);
+  expect_invariants(model, data, result, 1);
+  EXPECT_EQ(result.status, SolveStatus::kConverged);
+  EXPECT_EQ(data.q.head(54), q0.head(54));
+  o.frozen.assign(3, 1);
+  EXPECT_THROW(solve(model, data, std::span(&reach, 1), o), FieldError);
+}
+
 TEST_P(SolverMethods, RigidDofsMoveLess) {
   const Model model = testing::human_model();
   Constraint reach;

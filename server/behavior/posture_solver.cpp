@@ -1,0 +1,286 @@
+#include "behavior/posture_solver.hpp"
+
+#include <cmath>
+
+#include "common/check.hpp"
+#include "kinematics/center_of_mass.hpp"
+#include "kinematics/forward_kinematics.hpp"
+#include "kinematics/reroot.hpp"
+
+namespace stance {
+namespace {
+
+Mat3 rot_x(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix(); }
+Mat3 rot_y(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }
+
+// Flags, one per DOF, of the DOFs of the named joints.
+std::vector<std::uint8_t> joint_mask(const Model& model,
+                                     std::initializer_list<std::string> joints) {
+  std::vector<std::uint8_t> mask(model.ndofs(), 0);
+  for (const std::string& name : joints) {
+    const int j = model.joint_id(name, "rig");
+    for (int k = model.dof_begin[j]; k < model.dof_begin[j] + model.dof_count[j]; ++k) mask[k] = 1;
+  }
+  return mask;
+}
+
+Constraint make_constraint(ConstraintKind kind, int site, double weight, const char* name) {
+  Constraint c;
+  c.kind = kind;
+  c.site = site;
+  c.weight = weight;
+  c.name = name;
+  return c;
+}
+
+Constraint orientation_hold(int site, const Mat3& R, double weight, const char* name) {
+  Constraint c = make_constraint(ConstraintKind::kOrientation, site, weight, name);
+  c.target_rotation = R;
+  return c;
+}
+
+}  // namespace
+
+const char* foot_name(Foot foot) { return foot == Foot::kLeft ? "left" : "right"; }
+
+BehaviorRig make_behavior_rig(const Model& model) {
+  BehaviorRig rig;
+  rig.ball = {model.site_id("left_ball", "rig"), model.site_id("right_ball", "rig")};
+  rig.pelvis = model.site_id("pelvis_centre", "rig");
+  rig.chest = model.site_id("chest", "rig");
+  rig.head = model.site_id("eyes_midpoint", "rig");
+  rig.leg_mask = {joint_mask(model, {"hip_left", "knee_left", "ankle_left"}),
+                  joint_mask(model, {"hip_right", "knee_right", "ankle_right"})};
+  rig.neck_mask = joint_mask(model, {"v18", "atlanto_axial", "atlanto_occipital"});
+  // Legs and trunk: every DOF but the neck, the head and the arms.
+  rig.balance_mask.assign(model.ndofs(), 1);
+  for (const char* group : {"left_arm", "right_arm"}) {
+    for (const std::string& joint : model.groups.at(group)) {
+      const int j = model.joint_id(joint, "rig");
+      for (int k = model.dof_begin[j]; k < model.dof_begin[j] + model.dof_count[j]; ++k) {
+        rig.balance_mask[k] = 0;
+      }
+    }
+  }
+  for (int k = 0; k < model.ndofs(); ++k) {
+    if (rig.neck_mask[k]) rig.balance_mask[k] = 0;
+  }
+  rig.spine = spine_layout(model);
+  rig.contacts = foot_contacts(model);
+  // Each foot's contact centroid in its ball frame, from the rest posture.
+  const Data rest(model);
+  for (Foot foot : {Foot::kLeft, Foot::kRight}) {
+    const auto& sites = foot == Foot::kLeft ? rig.contacts.left : rig.contacts.right;
+    const Pose X_ball = site_pose(model, rest, rig.ball[static_cast<int>(foot)]);
+    Vec3 sum = Vec3::Zero();
+    for (int s : sites) sum += site_pose(model, rest, s).p;
+    rig.foot_centre[static_cast<int>(foot)] =
+        X_ball.inverse() * (sum / static_cast<double>(std::max<std::size_t>(1, sites.size())));
+  }
+  return rig;
+}
+
+PostureWorkspace::PostureWorkspace(const Model& model)
+    : rig(make_behavior_rig(model)), solver(model) {
+  constraints.reserve(32);
+  options.frozen.assign(model.ndofs(), 0);
+}
+
+Pose foot_goal_pose(const FootGoal& goal) {
+  return Pose{rot_y(goal.heading) * rot_x(goal.heel_raise), goal.ball};
+}
+
+Behaviors behaviors_from_posture(const Model& model, const Data& data, const BehaviorRig& rig) {
+  Behaviors b;
+  b.dominant = data.root_site == rig.ball[1] ? Foot::kRight : Foot::kLeft;
+  for (Foot foot : {Foot::kLeft, Foot::kRight}) {
+    const Pose X = site_pose(model, data, rig.ball[static_cast<int>(foot)]);
+    const Vec3 forward = X.R.col(2);
+    FootGoal& g = b.feet[static_cast<int>(foot)];
+    g.ball = X.p;
+    g.heading = std::atan2(forward.x(), forward.z());
+    g.heel_raise = std::max(0.0, std::asin(std::clamp(-forward.y(), -1.0, 1.0)));
+  }
+  b.balance.point = Vec3(data.p_W_com.x(), 0.0, data.p_W_com.z());
+  b.balance.height = data.p_W_com.y();
+  b.pelvis_orientation = site_pose(model, data, rig.pelvis).R;
+  b.torso_orientation = site_pose(model, data, rig.chest).R;
+  b.head_orientation = site_pose(model, data, rig.head).R;
+  b.distribution = spine_distribution("whole_spine");
+  return b;
+}
+
+Vec3 balance_point(const Behaviors& behaviors, const BehaviorRig& rig) {
+  const BalanceSettings& s = behaviors.balance;
+  if (s.mode != BalanceMode::kFloat) return Vec3(s.point.x(), 0.0, s.point.z());
+  // Between the feet goals: the centroid of each foot's contacts where its goal puts it.
+  const Vec3 left = foot_goal_pose(behaviors.feet[0]) * rig.foot_centre[0];
+  const Vec3 right = foot_goal_pose(behaviors.feet[1]) * rig.foot_centre[1];
+  const Vec3 p = left + s.weight * (right - left);
+  return Vec3(p.x(), 0.0, p.z());
+}
+
+namespace {
+
+void validate_behaviors(const Behaviors& b) {
+  for (int f = 0; f < 2; ++f) {
+    const std::string field = std::string("feet.") + foot_name(static_cast<Foot>(f));
+    if (!b.feet[f].ball.allFinite()) throw FieldError(field + ".position", "not finite");
+    if (!std::isfinite(b.feet[f].heading)) throw FieldError(field + ".heading", "not finite");
+    if (!std::isfinite(b.feet[f].heel_raise) || b.feet[f].heel_raise < 0.0 ||
+        b.feet[f].heel_raise > 1.2) {
+      throw FieldError(field + ".heel_raise", "must be between 0 and 1.2 rad");
+    }
+  }
+  const BalanceSettings& s = b.balance;
+  if (!s.point.allFinite()) throw FieldError("balance.point", "not finite");
+  if (!std::isfinite(s.weight) || s.weight < 0.0 || s.weight > 1.0) {
+    throw FieldError("balance.weight", "must be between 0 and 1");
+  }
+  if (!std::isfinite(s.height) || (s.hold_height && s.height <= 0.0)) {
+    throw FieldError("balance.height", "must be a finite height above the floor");
+  }
+  if (!(s.tolerance > 0.0) || s.max_outer_iterations < 1) {
+    throw FieldError("balance.tolerance", "must be > 0 with at least one iteration");
+  }
+  for (const Mat3* R : {&b.pelvis_orientation, &b.torso_orientation, &b.head_orientation}) {
+    if (!R->allFinite() || !(R->transpose() * *R).isApprox(Mat3::Identity(), 1e-6)) {
+      throw FieldError("orientation", "not a rotation");
+    }
+  }
+}
+
+// The behaviours' constraints for the current posture, in ws.constraints; the balance constraint
+// (if any) is at `balance_index`.
+void assemble(const Model& model, const Data& data, const Behaviors& b, PostureWorkspace& ws,
+              const Vec3& target, int& balance_index) {
+  const BehaviorRig& rig = ws.rig;
+  const BehaviorWeights& w = b.weights;
+  ws.constraints.clear();
+  // The free foot: ball in place, sole flat (twist free) or fully oriented.
+  const Foot free = other_foot(b.dominant);
+  const FootGoal& goal = b.feet[static_cast<int>(free)];
+  const int ball = rig.ball[static_cast<int>(free)];
+  Constraint pos = make_constraint(ConstraintKind::kPosition, ball, w.foot, "free_foot");
+  pos.target_position = goal.ball;
+  ws.constraints.push_back(pos);
+  if (goal.heading_free) {
+    // Sole normal along the vertical tilted by the heel raise, about the foot's current heading.
+    const Vec3 forward = site_pose(model, data, ball).R.col(2);
+    const double heading = std::atan2(forward.x(), forward.z());
+    Constraint flat = make_constraint(ConstraintKind::kAxisAlign, ball, w.foot, "free_foot_sole");
+    flat.site_axis = Vec3::UnitY();
+    flat.target_axis = rot_y(heading) * rot_x(goal.heel_raise) * Vec3::UnitY();
+    ws.constraints.push_back(flat);
+  } else {
+    ws.constraints.push_back(
+        orientation_hold(ball, foot_goal_pose(goal).R, w.foot, "free_foot_sole"));
+  }
+  // Balance.
+  balance_index = -1;
+  if (b.balance.mode != BalanceMode::kOff) {
+    balance_index = static_cast<int>(ws.constraints.size());
+    // The exact method moves the COM with the legs and the trunk (not the neck or the arms, so
+    // that keeping the balance does not nod the head or swing a hand); the paper's method with
+    // the dominant leg's ankle, knee and hip only.
+    Constraint bal;
+    if (b.balance.method == BalanceMethod::kExact) {
+      bal = make_constraint(
+          b.balance.hold_height ? ConstraintKind::kComAtPoint : ConstraintKind::kComOverPoint, -1,
+          w.balance, "balance");
+      bal.dof_mask = rig.balance_mask;
+    } else {
+      // The paper's: the COM as a point fixed to the lower torso, moved by the dominant leg.
+      bal = make_constraint(
+          b.balance.hold_height ? ConstraintKind::kPosition : ConstraintKind::kPointOnLine,
+          rig.pelvis, w.balance, "balance");
+      bal.site_point = site_pose(model, data, rig.pelvis).inverse() * data.p_W_com;
+      bal.target_axis = Vec3::UnitY();
+      bal.dof_mask = rig.leg_mask[static_cast<int>(b.dominant)];
+    }
+    bal.target_position =
+        Vec3(target.x(), b.balance.hold_height ? b.balance.height : 0.0, target.z());
+    ws.constraints.push_back(std::move(bal));
+  }
+  // Orientation holds.
+  if (b.pelvis_hold) {
+    ws.constraints.push_back(orientation_hold(rig.pelvis, b.pelvis_orientation, w.hold, "pelvis"));
+  }
+  if (b.torso_hold) {
+    ws.constraints.push_back(orientation_hold(rig.chest, b.torso_orientation, w.hold, "torso"));
+  }
+  if (b.head_hold) {
+    Constraint head = orientation_hold(rig.head, b.head_orientation, w.hold, "head");
+    head.dof_mask = rig.neck_mask;
+    ws.constraints.push_back(std::move(head));
+  }
+}
+
+}  // namespace
+
+const PostureReport& solve_posture(const Model& model, Data& data, const Behaviors& b,
+                                   std::span<const Constraint> goals, const SolverOptions& options,
+                                   PostureWorkspace& ws) {
+  validate_behaviors(b);
+  validate_problem(model, goals, options);
+  PostureReport& report = ws.report;
+  const BehaviorRig& rig = ws.rig;
+
+  // The dominant foot roots the figure where its goal puts it.
+  const int root = rig.ball[static_cast<int>(b.dominant)];
+  if (data.root_site != root) reroot(model, data, root);
+  data.X_W_root = foot_goal_pose(b.feet[static_cast<int>(b.dominant)]);
+
+  // The torso bend sets the vertebral DOFs it spreads over, which the solve then holds.
+  ws.options.method = options.method;
+  ws.options.max_iterations = options.max_iterations;
+  ws.options.max_seconds = options.max_seconds;
+  ws.options.position_tolerance = options.position_tolerance;
+  ws.options.angle_tolerance = options.angle_tolerance;
+  ws.options.posture_weight = options.posture_weight;
+  ws.options.rigidity = options.rigidity;
+  ws.options.initial_damping = options.initial_damping;
+  ws.options.min_relative_decrease = options.min_relative_decrease;
+  if (options.frozen.empty()) {
+    std::fill(ws.options.frozen.begin(), ws.options.frozen.end(), 0);
+  } else {
+    ws.options.frozen = options.frozen;
+  }
+  report.bend = SpineBendResult{};
+  if (b.bend_active) {
+    report.bend = distribute_spine_bend(model, rig.spine, b.bend, b.distribution, data.q);
+    for (int i = b.distribution.from; i <= b.distribution.to; ++i) {
+      for (int dof : rig.spine.dofs[i]) ws.options.frozen[dof] = 1;
+    }
+  }
+  forward_kinematics(model, data);
+  center_of_mass(model, data);
+
+  // Solve; the paper's method repeats with the COM recomputed until it stops moving.
+  report.balance_point = balance_point(b, rig);
+  const int rounds =
+      b.balance.method == BalanceMethod::kFixedPoint && b.balance.mode != BalanceMode::kOff
+          ? b.balance.max_outer_iterations
+          : 1;
+  report.balance_iterations = 0;
+  for (int round = 0; round < rounds; ++round) {
+    int balance_index = -1;
+    assemble(model, data, b, ws, report.balance_point, balance_index);
+    ws.constraints.insert(ws.constraints.end(), goals.begin(), goals.end());
+    const Vec3 com_before = data.p_W_com;
+    solve(model, data, ws.constraints, ws.options, ws.solver, report.solve);
+    ++report.balance_iterations;
+    center_of_mass(model, data);
+    if (rounds > 1 && (data.p_W_com - com_before).norm() < b.balance.tolerance) break;
+  }
+  report.com = data.p_W_com;
+  report.balance_error = b.balance.mode == BalanceMode::kOff
+                             ? 0.0
+                             : Eigen::Vector2d(report.com.x() - report.balance_point.x(),
+                                               report.com.z() - report.balance_point.z())
+                                   .norm();
+  compute_support(model, data, rig.contacts, report.support);
+  return report;
+}
+
+}  // namespace stance

@@ -1,0 +1,3 @@
+stance_add_test(spine_test spine_test.cpp stance_behavior stance_figure)
+stance_add_test(support_polygon_test support_polygon_test.cpp stance_behavior stance_figure)
+stance_add_test(behaviors_test behaviors_test.cpp stance_behavior stance_figure)
