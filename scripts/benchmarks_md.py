@@ -112,6 +112,25 @@ def main():
       f"cold reach median {bf_cold['median_us'] / lm_cold['median_us']:.1f}x. The faster method that meets "
       "the accuracy, Levenberg-Marquardt, is the default (`SolverOptions::method`).")
     w("")
+    if len(sys.argv) > 3:
+        beh = by_name(load(sys.argv[3]))
+        w("## Manipulation steps under the default behaviours (issue #3)")
+        w("")
+        w("Default figure, feet planted (left dominant), balance on, pelvis held, warm-started LM;")
+        w("the hand drag of the solver scenario, or the torso bent from 0 to 45 degrees forward")
+        w("(whole spine), in 100 steps. Targets: median <= 30 us, p99 <= 100 us.")
+        w("")
+        w("| manipulation | balance method | median (us) | p99 (us) | balance solves per step (median / max) | converged | max balance error (mm) | target |")
+        w("|---|---|---:|---:|---:|---:|---:|---|")
+        for name, b in beh.items():
+            parts = dict(p.split(":") for p in name.split("/")[1:])
+            label = "torso bend" if parts["bend"] == "1" else "hand drag"
+            method = "exact (COM Jacobian)" if parts["balance"] == "0" else "fixed point (paper)"
+            status = "met" if b["median_us"] <= 30 and b["p99_us"] <= 100 else "**NOT MET**"
+            w(f"| {label} | {method} | {b['median_us']:.1f} | {b['p99_us']:.1f} | "
+              f"{b['median_outer_iterations']:.0f} / {b['max_outer_iterations']:.0f} | "
+              f"{100 * b['converged_fraction']:.1f}% | {b['max_balance_error_mm']:.2f} | {status} |")
+        w("")
     print("\n".join(lines))
 
 

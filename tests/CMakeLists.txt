@@ -36,4 +36,5 @@ if(STANCE_BUILD_BENCH)
   # Benchmarks run briefly so they cannot rot; their timings are read from scripts/bench.sh.
   add_test(NAME bench.kinematics_runs COMMAND stance_bench_kinematics --benchmark_min_time=0.01)
   add_test(NAME bench.solver_runs COMMAND stance_bench_solver --benchmark_min_time=0.01)
+  add_test(NAME bench.behavior_runs COMMAND stance_bench_behavior --benchmark_min_time=0.01)
 endif()
