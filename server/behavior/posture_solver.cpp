@@ -52,18 +52,17 @@ BehaviorRig make_behavior_rig(const Model& model) {
   rig.leg_mask = {joint_mask(model, {"hip_left", "knee_left", "ankle_left"}),
                   joint_mask(model, {"hip_right", "knee_right", "ankle_right"})};
   rig.neck_mask = joint_mask(model, {"v18", "atlanto_axial", "atlanto_occipital"});
-  // Legs and trunk: every DOF but the neck, the head and the arms.
-  rig.balance_mask.assign(model.ndofs(), 1);
-  for (const char* group : {"left_arm", "right_arm"}) {
-    for (const std::string& joint : model.groups.at(group)) {
-      const int j = model.joint_id(joint, "rig");
-      for (int k = model.dof_begin[j]; k < model.dof_begin[j] + model.dof_count[j]; ++k) {
-        rig.balance_mask[k] = 0;
-      }
+  rig.legs_mask = rig.leg_mask[0];
+  for (int k = 0; k < model.ndofs(); ++k) rig.legs_mask[k] |= rig.leg_mask[1][k];
+  // Legs and trunk up to the chest: the hips, knees, ankles and the joints between the pelvis and
+  // the chest, so that keeping the balance neither nods the head nor swings an arm.
+  rig.balance_mask = rig.legs_mask;
+  for (int s = model.site_segment[rig.chest]; model.segment_joint[s] >= 0;
+       s = model.joint_parent[model.segment_joint[s]]) {
+    const int j = model.segment_joint[s];
+    for (int k = model.dof_begin[j]; k < model.dof_begin[j] + model.dof_count[j]; ++k) {
+      rig.balance_mask[k] = 1;
     }
-  }
-  for (int k = 0; k < model.ndofs(); ++k) {
-    if (rig.neck_mask[k]) rig.balance_mask[k] = 0;
   }
   rig.spine = spine_layout(model);
   rig.contacts = foot_contacts(model);
@@ -180,15 +179,15 @@ void assemble(const Model& model, const Data& data, const Behaviors& b, PostureW
   balance_index = -1;
   if (b.balance.mode != BalanceMode::kOff) {
     balance_index = static_cast<int>(ws.constraints.size());
-    // The exact method moves the COM with the legs and the trunk (not the neck or the arms, so
-    // that keeping the balance does not nod the head or swing a hand); the paper's method with
-    // the dominant leg's ankle, knee and hip only.
+    // The exact method moves the COM with the legs and the trunk up to the chest; the paper's
+    // method with the dominant leg's ankle, knee and hip only.
     Constraint bal;
     if (b.balance.method == BalanceMethod::kExact) {
       bal = make_constraint(
           b.balance.hold_height ? ConstraintKind::kComAtPoint : ConstraintKind::kComOverPoint, -1,
           w.balance, "balance");
-      bal.dof_mask = rig.balance_mask;
+      // A height goal is met by the legs: lowering the trunk instead would be a bow, not a squat.
+      bal.dof_mask = b.balance.hold_height ? rig.legs_mask : rig.balance_mask;
     } else {
       // The paper's: the COM as a point fixed to the lower torso, moved by the dominant leg.
       bal = make_constraint(

@@ -24,8 +24,9 @@ struct BehaviorRig {
   int chest = -1;                                     ///< `chest` site
   int head = -1;                                      ///< `eyes_midpoint` site
   std::array<std::vector<std::uint8_t>, 2> leg_mask;  ///< [Foot] hip, knee, ankle DOFs of that leg
+  std::vector<std::uint8_t> legs_mask;                ///< hips, knees and ankles of both legs
   std::vector<std::uint8_t> neck_mask;                ///< v18 and the two head joints
-  std::vector<std::uint8_t> balance_mask;  ///< legs and trunk: all but the neck, head and arms
+  std::vector<std::uint8_t> balance_mask;  ///< legs and the joints from the pelvis to the chest
   std::array<Vec3, 2> foot_centre{};  ///< [Foot] centroid of the foot's contacts, ball frame, m
   SpineLayout spine;                  ///< the vertebral DOFs
   FootContacts contacts;              ///< sole contact sites

@@ -76,8 +76,9 @@ TEST_P(BehaviorsTest, BendingForwardShiftsTheHipsBack) {
 
 // 2. With the torso held, rotating the pelvis forward squats with the head up.
 TEST_P(BehaviorsTest, PelvisForwardWithTorsoHoldSquatsHeadUp) {
-  GTEST_SKIP() << "not met yet (issue #3): the pelvis drops 1-4 mm, not 3 cm, and the exact "
-                  "method turns the head 6 degrees through the upper thoracic joints";
+  GTEST_SKIP() << "not met yet (issue #3): chest and head hold to 0.0 degrees and balance holds, "
+                  "but the hips shift back 4-8 cm on the ankles with the knees straight (at their "
+                  "limit) instead of squatting: the pelvis drops 1-4 mm, not 3 cm";
   const Vec3 pelvis_before = site("pelvis_centre").p;
   const Mat3 chest_before = site("chest").R, head_before = site("eyes_midpoint").R;
   behaviors_.torso_hold = true;
@@ -104,10 +105,6 @@ TEST_P(BehaviorsTest, CentreOfMassOntoTheLeftFoot) {
 
 // 4. Moving the centre of mass down 10 cm squats: knees and hips flex.
 TEST_P(BehaviorsTest, CentreOfMassDownSquats) {
-  if (GetParam() == BalanceMethod::kExact) {
-    GTEST_SKIP() << "not met yet (issue #3): from straight knees (at their limit) the exact "
-                    "method lowers the COM with the trunk instead of flexing the knees";
-  }
   const double height = data_.p_W_com.y();
   move_com(behaviors_, data_.p_W_com, Vec3(0, -0.10, 0));
   const PostureReport& r = solve();
