@@ -55,6 +55,26 @@ void move_com(Behaviors& b, const Vec3& current_com, const Vec3& delta) {
   }
 }
 
+void rise_onto_toes(Behaviors& b, const BehaviorRig& rig, const Vec3& current_com, double rise) {
+  check_finite(current_com, "com");
+  check_finite(rise, "rise");
+  // The ankle turns about the ball on a circle of radius L from the elevation phi above it.
+  const double L = rig.ankle_from_ball.norm();
+  const double phi = std::asin(rig.ankle_from_ball.y() / L);
+  const double s = std::sin(phi) + rise / L;
+  if (!(rise > 0.0) || s >= 1.0) {
+    throw FieldError("rise",
+                     "must be between 0 and " + std::to_string(L * (1.0 - std::sin(phi))) + " m");
+  }
+  const double angle = std::asin(s) - phi;
+  for (FootGoal& foot : b.feet) foot.heel_raise = angle;
+  const Vec3 between_balls = 0.5 * (b.feet[0].ball + b.feet[1].ball);
+  b.balance.mode = BalanceMode::kFixed;
+  b.balance.point = Vec3(between_balls.x(), 0.0, between_balls.z());
+  b.balance.hold_height = true;
+  b.balance.height = current_com.y() + rise;
+}
+
 void move_foot(Behaviors& b, Foot foot, const Vec3& position, std::optional<double> heading) {
   check_finite(position, "position");
   if (heading) check_finite(*heading, "heading");

@@ -26,6 +26,12 @@ void rotate_pelvis(Behaviors& b, double forward, double lateral, double twist);
 /// `current_com` (a vertical move holds the height: down squats, up rises). Fixed mode.
 void move_com(Behaviors& b, const Vec3& current_com, const Vec3& delta);
 
+/// Rises onto the toes by `rise` (m, > 0): both heels are raised by the angle that lifts the
+/// ankles by `rise` about the balls of the feet, the balance point moves between the balls, and
+/// the centre of mass is held `rise` higher than `current_com`. Throws FieldError("rise") when
+/// not finite, not positive or beyond what the feet allow (the ankle straight above the ball).
+void rise_onto_toes(Behaviors& b, const BehaviorRig& rig, const Vec3& current_com, double rise);
+
 /// Moves `foot`'s ball to `position` (its y is kept on the floor height given) and, if given, sets
 /// its heading (rad, about +Y from facing +Z; otherwise the sole stays free to twist).
 void move_foot(Behaviors& b, Foot foot, const Vec3& position, std::optional<double> heading);

@@ -65,6 +65,11 @@ BehaviorRig make_behavior_rig(const Model& model) {
     }
   }
   rig.spine = spine_layout(model);
+  {
+    const Data rest(model);
+    rig.ankle_from_ball =
+        rest.p_WJ[model.joint_id("ankle_left", "rig")] - site_pose(model, rest, rig.ball[0]).p;
+  }
   rig.contacts = foot_contacts(model);
   // Each foot's contact centroid in its ball frame, from the rest posture.
   const Data rest(model);

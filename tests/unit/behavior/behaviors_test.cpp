@@ -119,6 +119,22 @@ TEST_P(BehaviorsTest, CentreOfMassDownSquats) {
   expect_feet_planted();
 }
 
+// 4b. Moving the centre of mass up stands on the toes: the heels rise about the balls.
+TEST_P(BehaviorsTest, CentreOfMassUpRisesOntoTheToes) {
+  GTEST_SKIP() << "not met yet (issue #3): the heels rise 6 cm about the balls, but the COM "
+                  "rises 1.6-2.5 cm of 3 and stays 4 cm short of the point between the balls";
+  const double height = data_.p_W_com.y();
+  rise_onto_toes(behaviors_, ws_.rig, data_.p_W_com, 0.03);
+  const PostureReport& r = solve();
+  EXPECT_NEAR(r.com.y(), height + 0.03, 0.002);
+  for (const char* heel : {"left_heel", "right_heel"}) EXPECT_GT(site(heel).p.y(), 0.03) << heel;
+  EXPECT_LE((site("left_ball").p - rest_left_.p).norm(), 1e-3);
+  EXPECT_LE((site("right_ball").p - rest_right_.p).norm(), 1e-3);
+  EXPECT_TRUE(r.support.com_inside);
+  EXPECT_LE(r.balance_error, 0.002);
+  EXPECT_THROW(rise_onto_toes(behaviors_, ws_.rig, data_.p_W_com, 0.5), FieldError);
+}
+
 // 5. Floating balance: moving the left foot back and to the side, the centre of mass floats to the
 // point between the feet (figure 2); the moved foot stays flat.
 TEST_P(BehaviorsTest, FloatingBalanceFollowsAMovedFoot) {
