@@ -58,17 +58,25 @@ void move_com(Behaviors& b, const Vec3& current_com, const Vec3& delta) {
 void rise_onto_toes(Behaviors& b, const BehaviorRig& rig, const Vec3& current_com, double rise) {
   check_finite(current_com, "com");
   check_finite(rise, "rise");
+  // Over the toes the body leans forward onto the forefeet, which costs it height: the heels
+  // are raised by enough to make up for that too.
+  const Vec3 forefeet = 0.5 * (foot_goal_pose(b.feet[0]) * rig.forefoot_centre[0] +
+                               foot_goal_pose(b.feet[1]) * rig.forefoot_centre[1]);
+  const double h = current_com.y();
+  const double shift =
+      Eigen::Vector2d(forefeet.x() - current_com.x(), forefeet.z() - current_com.z()).norm();
+  const double lift = rise + h - std::sqrt(std::max(0.0, h * h - shift * shift));
   // The ankle turns about the ball on a circle of radius L from the elevation phi above it.
   const double L = rig.ankle_from_ball.norm();
   const double phi = std::asin(rig.ankle_from_ball.y() / L);
-  const double s = std::sin(phi) + rise / L;
+  const double s = std::sin(phi) + lift / L;
   if (!(rise > 0.0) || s >= 1.0) {
-    throw FieldError("rise",
-                     "must be between 0 and " + std::to_string(L * (1.0 - std::sin(phi))) + " m");
+    throw FieldError("rise", "must be between 0 and about " +
+                                 std::to_string(L * (1.0 - std::sin(phi)) - (lift - rise)) + " m");
   }
   const double angle = std::asin(s) - phi;
   for (FootGoal& foot : b.feet) foot.heel_raise = angle;
-  const Vec3 between_balls = 0.5 * (b.feet[0].ball + b.feet[1].ball);
+  const Vec3& between_balls = forefeet;
   b.balance.mode = BalanceMode::kFixed;
   b.balance.point = Vec3(between_balls.x(), 0.0, between_balls.z());
   b.balance.hold_height = true;

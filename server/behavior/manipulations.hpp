@@ -27,7 +27,7 @@ void rotate_pelvis(Behaviors& b, double forward, double lateral, double twist);
 void move_com(Behaviors& b, const Vec3& current_com, const Vec3& delta);
 
 /// Rises onto the toes by `rise` (m, > 0): both heels are raised by the angle that lifts the
-/// ankles by `rise` about the balls of the feet, the balance point moves between the balls, and
+/// ankles by `rise` about the balls of the feet, the balance point moves between the forefeet, and
 /// the centre of mass is held `rise` higher than `current_com`. Throws FieldError("rise") when
 /// not finite, not positive or beyond what the feet allow (the ankle straight above the ball).
 void rise_onto_toes(Behaviors& b, const BehaviorRig& rig, const Vec3& current_com, double rise);

@@ -1,5 +1,6 @@
 #include "behavior/posture_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/check.hpp"
@@ -64,6 +65,8 @@ BehaviorRig make_behavior_rig(const Model& model) {
       rig.balance_mask[k] = 1;
     }
   }
+  rig.toe_dof = {model.dof_id("toes_left.extension", "rig"),
+                 model.dof_id("toes_right.extension", "rig")};
   rig.spine = spine_layout(model);
   {
     const Data rest(model);
@@ -80,6 +83,17 @@ BehaviorRig make_behavior_rig(const Model& model) {
     for (int s : sites) sum += site_pose(model, rest, s).p;
     rig.foot_centre[static_cast<int>(foot)] =
         X_ball.inverse() * (sum / static_cast<double>(std::max<std::size_t>(1, sites.size())));
+    // The forefoot: the contacts at or in front of the ball's line, which carry a raised heel.
+    Vec3 front = Vec3::Zero();
+    int nfront = 0;
+    for (int s : sites) {
+      const Vec3 p_ball = X_ball.inverse() * site_pose(model, rest, s).p;
+      if (p_ball.z() > -0.03) {
+        front += p_ball;
+        ++nfront;
+      }
+    }
+    rig.forefoot_centre[static_cast<int>(foot)] = front / std::max(1, nfront);
   }
   return rig;
 }
@@ -249,6 +263,12 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
     std::fill(ws.options.frozen.begin(), ws.options.frozen.end(), 0);
   } else {
     ws.options.frozen = options.frozen;
+  }
+  // A raised heel keeps the toes flat on the floor: the toe joint extends by the heel's angle.
+  for (int f = 0; f < 2; ++f) {
+    const int toe = rig.toe_dof[f];
+    data.q[toe] = std::clamp(b.feet[f].heel_raise, model.dof_lower[toe], model.dof_upper[toe]);
+    ws.options.frozen[toe] = 1;
   }
   report.bend = SpineBendResult{};
   if (b.bend_active) {

@@ -27,10 +27,12 @@ struct BehaviorRig {
   std::vector<std::uint8_t> legs_mask;                ///< hips, knees and ankles of both legs
   std::vector<std::uint8_t> neck_mask;                ///< v18 and the two head joints
   std::vector<std::uint8_t> balance_mask;  ///< legs and the joints from the pelvis to the chest
-  std::array<Vec3, 2> foot_centre{};    ///< [Foot] centroid of the foot's contacts, ball frame, m
-  Vec3 ankle_from_ball = Vec3::Zero();  ///< left ankle centre seen from the left ball, rest, m
-  SpineLayout spine;                    ///< the vertebral DOFs
-  FootContacts contacts;                ///< sole contact sites
+  std::array<Vec3, 2> foot_centre{};      ///< [Foot] centroid of the foot's contacts, ball frame, m
+  std::array<Vec3, 2> forefoot_centre{};  ///< [Foot] centroid of ball and toe contacts, ball frame
+  std::array<int, 2> toe_dof{};           ///< [Foot] toe extension DOF
+  Vec3 ankle_from_ball = Vec3::Zero();    ///< left ankle centre seen from the left ball, rest, m
+  SpineLayout spine;                      ///< the vertebral DOFs
+  FootContacts contacts;                  ///< sole contact sites
 };
 
 /// Looks up the rig in `model`; throws FieldError naming a missing site, joint or group.

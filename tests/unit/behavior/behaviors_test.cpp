@@ -121,8 +121,6 @@ TEST_P(BehaviorsTest, CentreOfMassDownSquats) {
 
 // 4b. Moving the centre of mass up stands on the toes: the heels rise about the balls.
 TEST_P(BehaviorsTest, CentreOfMassUpRisesOntoTheToes) {
-  GTEST_SKIP() << "not met yet (issue #3): the heels rise 6 cm about the balls, but the COM "
-                  "rises 1.6-2.5 cm of 3 and stays 4 cm short of the point between the balls";
   const double height = data_.p_W_com.y();
   rise_onto_toes(behaviors_, ws_.rig, data_.p_W_com, 0.03);
   const PostureReport& r = solve();
