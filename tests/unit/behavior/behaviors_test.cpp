@@ -185,6 +185,33 @@ TEST_P(BehaviorsTest, SwitchingTheDominantFootMovesNothing) {
   }
 }
 
+// The optional head hold keeps the head's world orientation while the torso bends under it.
+TEST_P(BehaviorsTest, HeadHoldKeepsTheHeadLevelWhileTheTorsoBends) {
+  const Mat3 head_before = site("eyes_midpoint").R;
+  behaviors_.head_hold = true;
+  bend_torso(behaviors_, SpineBend{30 * kDeg, 0, 10 * kDeg}, spine_distribution("whole_spine"));
+  const PostureReport& r = solve();
+  EXPECT_LE(Eigen::AngleAxisd(head_before.transpose() * site("eyes_midpoint").R).angle(), 1 * kDeg);
+  EXPECT_GT(site("chest").R.col(1).z(), std::sin(15 * kDeg));  // the chest does lean
+  EXPECT_LE(r.balance_error, 0.002);
+  expect_feet_planted();
+}
+
+// Dragging a hand goal: the hand follows, the feet stay, the balance holds.
+TEST_P(BehaviorsTest, DraggedHandFollowsWhileBalanced) {
+  Constraint hand;
+  hand.site = model_.site_id("right_palm");
+  const Vec3 start = site(hand.site).p;
+  for (int step = 1; step <= 20; ++step) {
+    hand.target_position = start + Vec3(0.0, 0.01, 0.02) * step;  // 0.2 m up, 0.4 m forward
+    const PostureReport& r = solve(std::span(&hand, 1));
+    ASSERT_EQ(r.solve.status, SolveStatus::kConverged) << step;
+    EXPECT_LE(r.balance_error, 0.001);
+  }
+  EXPECT_LE((site(hand.site).p - hand.target_position).norm(), 1e-3);
+  expect_feet_planted();
+}
+
 // 9. An unreachable hand goal: bounded in time, feet planted, balanced, and the report says so.
 TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
   if (GetParam() == BalanceMethod::kFixedPoint) {
