@@ -54,9 +54,9 @@ struct BalanceSettings {
 /// Relative importance of the behaviours' constraints (weights w_c of the energy). The feet and
 /// balance dominate, so that a goal the figure cannot reach gives way before they do.
 struct BehaviorWeights {
-  double foot = 1000.0;     ///< free foot position and sole orientation
-  double balance = 1000.0;  ///< centre of mass over the balance point
-  double hold = 1.0;        ///< pelvis, torso and head orientation holds
+  double foot = 1000.0;    ///< free foot position and sole orientation
+  double balance = 300.0;  ///< centre of mass over the balance point
+  double hold = 1.0;       ///< pelvis, torso and head orientation holds
 };
 
 /// Everything the passive behaviours hold. Orientations are world rotations of the sites

@@ -18,8 +18,8 @@ class ProblemEvaluator {
   /// Sets data.q = q, runs forward kinematics (and CM if needed) and returns E(q) (residuals in
   /// ws.r_eval). Non-finite results return +infinity.
   double energy_at(const Eigen::VectorXd& q);
-  /// Residual stack ws.r and Jacobian stack ws.J at the posture of the last energy_at (and marks
-  /// the LM normal matrix ws.G stale).
+  /// Residual stack ws.r and Jacobian stack ws.J at the posture of the last energy_at (whose
+  /// residuals it reuses), and marks the LM normal matrix ws.G stale.
   void linearize();
   /// Gradient of E at the linearized posture into `grad`: 2 J^T r + 2 mu rho^2 (q - q0).
   void gradient(const Eigen::VectorXd& q, Eigen::VectorXd& grad) const;

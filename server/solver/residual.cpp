@@ -202,6 +202,12 @@ void constraint_residual_jacobian_zeroed(const Model& model, const Data& data, c
                                          ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
                                          Eigen::Ref<Eigen::MatrixXd> J, double scale) {
   constraint_residual(model, data, c, r);
+  constraint_jacobian_zeroed(model, data, c, scratch, J, scale);
+}
+
+void constraint_jacobian_zeroed(const Model& model, const Data& data, const Constraint& c,
+                                ResidualScratch& scratch, Eigen::Ref<Eigen::MatrixXd> J,
+                                double scale) {
   const int m = residual_size(c.kind);
   switch (c.kind) {
     case ConstraintKind::kComOverPoint:

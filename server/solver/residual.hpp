@@ -45,6 +45,11 @@ void constraint_residual_jacobian_zeroed(const Model& model, const Data& data, c
                                          ResidualScratch& scratch, Eigen::Ref<Eigen::VectorXd> r,
                                          Eigen::Ref<Eigen::MatrixXd> J, double scale = 1.0);
 
+/// The Jacobian alone (times `scale`) into a J that is already zero, as above.
+void constraint_jacobian_zeroed(const Model& model, const Data& data, const Constraint& c,
+                                ResidualScratch& scratch, Eigen::Ref<Eigen::MatrixXd> J,
+                                double scale = 1.0);
+
 /// Unweighted residual and its Jacobian times `scale` (rows x ndofs, overwritten; columns
 /// outside the constraint's DOF mask are zero). Needs forward_kinematics and center_of_mass.
 /// Reuses the COM Jacobian cached in `scratch` (call scratch.invalidate() after the posture

@@ -165,12 +165,12 @@ void ProblemEvaluator::linearize() {
     const Constraint& c = constraints_[i];
     const int at = ws_.row_of[i];
     const int m = residual_size(c.kind);
-    auto r_raw = ws_.r_raw.segment(at, m);
     const double sw = std::sqrt(c.weight);
-    constraint_residual_jacobian_zeroed(model_, data_, c, ws_.scratch, r_raw, J.middleRows(at, m),
-                                        sw);
-    ws_.r.segment(at, m) = sw * r_raw;
+    constraint_jacobian_zeroed(model_, data_, c, ws_.scratch, J.middleRows(at, m), sw);
+    ws_.r.segment(at, m) = sw * ws_.r_eval.segment(at, m);
   }
+  // The residuals are those energy_at computed at this same posture.
+  ws_.r_raw.head(rows_) = ws_.r_eval.head(rows_);
   ws_.G_valid = false;
 }
 
