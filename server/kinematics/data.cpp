@@ -22,7 +22,6 @@ Data::Data(const Model& model) {
   dof_anchor_W.setZero(3, nv);
   dof_cos.setOnes(nv);
   dof_sin.setZero(nv);
-  q_trig.setZero(nv);
   subtree_mc_W.assign(nseg, Vec3::Zero());
   // Stand the rest posture where the spec puts it, then root at the default site in place.
   set_root(model, *this, -1, model.X_W_root_rest);

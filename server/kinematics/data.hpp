@@ -37,9 +37,8 @@ struct Data {
   std::vector<Vec3> p_WJ;         ///< [njoints] world position of each joint centre, m
   Eigen::Matrix3Xd dof_axis_W;    ///< [3 x ndofs] world direction of each DOF axis (unit)
   Eigen::Matrix3Xd dof_anchor_W;  ///< [3 x ndofs] world point the DOF's rotation axis passes, m
-  Eigen::VectorXd dof_cos;        ///< [ndofs] cos(q_trig) of rotation DOFs (cache)
-  Eigen::VectorXd dof_sin;        ///< [ndofs] sin(q_trig) of rotation DOFs (cache)
-  Eigen::VectorXd q_trig;         ///< [ndofs] DOF values dof_cos / dof_sin were computed for
+  Eigen::VectorXd dof_cos;        ///< [ndofs] cos(q) (scratch of forward_kinematics)
+  Eigen::VectorXd dof_sin;        ///< [ndofs] sin(q) (scratch of forward_kinematics)
 
   // ---- center_of_mass (center_of_mass.hpp) ----
   std::vector<Vec3> subtree_mc_W;  ///< [nsegments] sum of mass * world CM over the subtree, kg m

@@ -126,12 +126,16 @@ Pose joint_motion(const Model& model, int joint, const Eigen::Ref<const Eigen::V
 }
 
 void forward_kinematics(const Model& model, Data& data) {
-  // Sine and cosine of every rotation DOF whose value changed since they were last computed.
-  for (int k = 0; k < model.ndofs(); ++k) {
-    if (model.dof_kind[k] == DofKind::kRotation && data.q[k] != data.q_trig[k]) {
-      sin_cos(data.q[k], data.dof_sin[k], data.dof_cos[k]);
-      data.q_trig[k] = data.q[k];
-    }
+  // Sine and cosine of every DOF (unused for translations): the octant polynomials over the whole
+  // vector, branch-free so that the compiler vectorises them, then the few angles beyond pi/4
+  // again with the reduction.
+  const int n = model.ndofs();
+  const double* q = data.q.data();
+  double* sn = data.dof_sin.data();
+  double* cs = data.dof_cos.data();
+  for (int k = 0; k < n; ++k) sin_cos_octant(q[k], sn[k], cs[k]);
+  for (int k = 0; k < n; ++k) {
+    if (!(std::fabs(q[k]) <= 0.785398163397448279)) sin_cos(q[k], sn[k], cs[k]);
   }
   // The root segment hangs from the fixed root site.
   const int root = data.root_segment;
