@@ -14,11 +14,6 @@
 namespace stance::bench {
 namespace {
 
-double quantile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-}
-
 void BM_ManipulationStep(benchmark::State& state) {
   const Model& model = human();
   const auto method = static_cast<BalanceMethod>(state.range(0));

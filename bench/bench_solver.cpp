@@ -30,10 +30,6 @@ struct Stats {
       max_angle_error = std::max(max_angle_error, c.angle_error);
     }
   }
-  static double quantile(std::vector<double> v, double p) {
-    std::sort(v.begin(), v.end());
-    return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-  }
   void report(benchmark::State& state) const {
     std::vector<double> its(iterations.begin(), iterations.end());
     state.counters["median_us"] = quantile(micros, 0.5);

@@ -3,6 +3,7 @@
 /// standing (left foot dominant, right foot ball + sole flat, centre of mass over the feet,
 /// pelvis held) with the right hand dragged or reached.
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -33,6 +34,12 @@ inline std::vector<Constraint> standing_with_hand(const Model& model, const Data
   hand.name = "right_hand";
   cs.push_back(hand);
   return cs;
+}
+
+/// The p-quantile (0 = min, 0.5 = median, 1 = max) of a sample, by sorting a copy.
+inline double quantile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
 /// The accuracy the issue asks of every drag step: 1 mm and 0.5 degrees.
