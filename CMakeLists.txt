@@ -21,6 +21,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
 
 # ---- warnings and sanitizers, applied to every target of ours through this interface ---------
 add_library(stance_build_flags INTERFACE)
@@ -43,6 +45,7 @@ endif()
 
 # ---- layers, each linking only the layers below -------------------------------------------------
 add_subdirectory(server)
+add_subdirectory(clients/load)
 
 if(STANCE_BUILD_TESTS)
   enable_testing()

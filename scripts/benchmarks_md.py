@@ -141,7 +141,45 @@ def main():
               f"{b['median_outer_iterations']:.0f} / {b['max_outer_iterations']:.0f} | "
               f"{100 * b['converged_fraction']:.1f}% | {b['max_balance_error_mm']:.2f} | {status} |")
         w("")
+    # Further files are recognised by their benchmarks' names, whatever their order.
+    for path in sys.argv[4:]:
+        runs = by_name(load(path))
+        if "BM_TimelinePlayFrame" in runs:
+            timeline_section(w, runs)
     print("\n".join(lines))
+
+
+def timeline_section(w, runs):
+    play = runs["BM_TimelinePlayFrame"]
+    warm, cold = runs["BM_TimelineSeek/cold:0"], runs["BM_TimelineSeek/cold:1"]
+    w("## Timeline playback (issue #4)")
+    w("")
+    w(f"Default figure, a 10 s timeline of {play['actions']:.0f} overlapping actions (reaches of both")
+    w("hands, torso bends, pelvis twists, centre-of-mass shifts, heel raises, two head aims; up to")
+    w(f"{play['max_active']:.0f} active at once) played at 60 Hz: each frame is one posture solve warm-started")
+    w("from the previous frame (at most 12 LM iterations), checkpoints included. A seek goes to a")
+    w(f"random time: warm with the checkpoints (every {warm['checkpoint_interval']:.0f} frames) of one playthrough in")
+    w("place, cold right after an edit at t = 0 dropped them all (a replay from zero). Wall time, and")
+    w("this thread's CPU time beside it (the same on an idle machine; lower when others preempt us).")
+    w("")
+    w("| measurement | median | p99 | max | target |")
+    w("|---|---:|---:|---:|---|")
+    w(f"| play: one frame (us) | {play['median_us']:.1f} | {play['p99_us']:.1f} | {play['max_us']:.1f} | "
+      f"median <= 50 us: {ok(play['median_us'], 50)} |")
+    w(f"| play: one frame, CPU (us) | {play['median_cpu_us']:.1f} | {play['p99_cpu_us']:.1f} | "
+      f"{play['max_cpu_us']:.1f} | |")
+    w(f"| seek, warm (ms) | {warm['median_ms']:.3f} | {warm['p99_ms']:.3f} | {warm['max_ms']:.3f} | |")
+    w(f"| seek, warm, CPU (ms) | {warm['median_cpu_ms']:.3f} | {warm['p99_cpu_ms']:.3f} | "
+      f"{warm['max_cpu_ms']:.3f} | <= 5 ms at any time (max CPU): {ok(warm['max_cpu_ms'], 5)} |")
+    w(f"| seek, cold: replay from zero (ms) | {cold['median_ms']:.2f} | {cold['p99_ms']:.2f} | "
+      f"{cold['max_ms']:.2f} | (not a target: checkpoints are rebuilt by playing or by extend_checkpoints) |")
+    w(f"| seek, cold, CPU (ms) | {cold['median_cpu_ms']:.2f} | {cold['p99_cpu_ms']:.2f} | "
+      f"{cold['max_cpu_ms']:.2f} | |")
+    w("")
+    w(f"Frames converged: {100 * play['converged_fraction']:.1f}% (the rest are the frames where two")
+    w("actions on one site conflict by design, e.g. the overlapping head aims: the solve reaches their")
+    w(f"compromise and stops at the iteration cap); max balance error {play['max_balance_error_mm']:.2f} mm.")
+    w("")
 
 
 if __name__ == "__main__":

@@ -11,9 +11,10 @@ packages=(
   clang-format python3
 )
 # Extra package sets, chosen by the caller: STANCE_DEPS="test" adds what only the test suite
-# needs (none beyond the above yet).
+# needs: the browser the viewer is tested in, and the Python client's and the protocol schemas'
+# test tools.
 if [[ " ${STANCE_DEPS:-} " == *" test "* ]]; then
-  packages+=()
+  packages+=(chromium python3-websocket python3-pytest python3-jsonschema)
 fi
 
 missing=()
@@ -22,6 +23,11 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+# Node.js and npm build the browser viewer. Any install that provides both commands will do
+# (Debian's nodejs + npm, or a NodeSource nodejs, which bundles npm and conflicts with Debian's).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  missing+=(nodejs npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: nothing to install"

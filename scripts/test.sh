@@ -16,6 +16,14 @@ cmake --build build-test -j "$jobs"
 echo "== tests: Release"
 ctest --test-dir build-test -j "$jobs" --output-on-failure --timeout 600
 
+server=build-test/server/stance-server
+echo "== tests: Python client and its examples against $server"
+./scripts/test-python.sh "$server"
+echo "== tests: protocol schemas and examples, live against $server"
+./scripts/test-protocol.sh "$server"
+echo "== tests: browser viewer in Chromium against $server"
+./scripts/test-web.sh "$server"
+
 echo "== build: ASan + UBSan"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTANCE_SANITIZE=ON \
   -DSTANCE_WERROR=ON -DSTANCE_BUILD_BENCH=OFF >/dev/null

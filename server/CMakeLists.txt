@@ -8,6 +8,13 @@ target_compile_definitions(stance_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
 
 add_subdirectory(kinematics)
 add_subdirectory(figure)
+add_subdirectory(export)
 add_subdirectory(solver)
 add_subdirectory(behavior)
+add_subdirectory(timeline)
+add_subdirectory(net)
+add_subdirectory(scene)
 add_subdirectory(demo)
+
+add_executable(stance-server main.cpp)
+target_link_libraries(stance-server PRIVATE stance_scene stance_net CLI11::CLI11 spdlog::spdlog)

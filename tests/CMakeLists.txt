@@ -16,6 +16,12 @@ add_subdirectory(unit/kinematics)
 add_subdirectory(unit/figure)
 add_subdirectory(unit/solver)
 add_subdirectory(unit/behavior)
+add_subdirectory(unit/timeline)
+add_subdirectory(unit/export)
+add_subdirectory(integration/net)
+add_subdirectory(unit/scene)
+add_subdirectory(unit/load)
+add_subdirectory(integration/server)
 
 # The programs are tests too, failure paths included.
 add_test(NAME demo.reaches_with_feet_planted COMMAND stance-demo)
@@ -32,9 +38,18 @@ set_tests_properties(demo.rejects_a_missing_figure_file PROPERTIES
 add_test(NAME demo.rejects_an_impossible_stature COMMAND stance-demo --stature 7)
 set_tests_properties(demo.rejects_an_impossible_stature PROPERTIES
   PASS_REGULAR_EXPRESSION "stature_m: must be between")
+# The load tester against a server it starts (clients/load), and its failure paths.
+add_test(NAME load.smoke COMMAND ${PROJECT_SOURCE_DIR}/clients/load/run_smoke.sh
+         $<TARGET_FILE:stance-server> $<TARGET_FILE:stance-load>)
+add_test(NAME load.rejects_a_bad_rate COMMAND stance-load --rate 0)
+set_tests_properties(load.rejects_a_bad_rate PROPERTIES PASS_REGULAR_EXPRESSION "--rate: must be")
+add_test(NAME load.reports_an_unreachable_server COMMAND stance-load --url ws://127.0.0.1:1/ws -d 1)
+set_tests_properties(load.reports_an_unreachable_server PROPERTIES
+  PASS_REGULAR_EXPRESSION "stance-load: connecting to ws://127.0.0.1:1/ws: connect: ")
 if(STANCE_BUILD_BENCH)
   # Benchmarks run briefly so they cannot rot; their timings are read from scripts/bench.sh.
   add_test(NAME bench.kinematics_runs COMMAND stance_bench_kinematics --benchmark_min_time=0.01)
   add_test(NAME bench.solver_runs COMMAND stance_bench_solver --benchmark_min_time=0.01)
   add_test(NAME bench.behavior_runs COMMAND stance_bench_behavior --benchmark_min_time=0.01)
+  add_test(NAME bench.timeline_runs COMMAND stance_bench_timeline --benchmark_min_time=0.01)
 endif()

@@ -1,0 +1,88 @@
+// stance-server: the posing service. Serves the viewer at /, the JSON-RPC WebSocket at /ws
+// (subprotocol stance.v1), /healthz and /metrics on one port; restores its scenes from the data
+// directory and creates the scene "default" with the default figure when there is none.
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/check.hpp"
+#include "net/metrics.hpp"
+#include "net/server.hpp"
+#include "scene/scene_service.hpp"
+#include "scene/scene_store.hpp"
+
+int main(int argc, char** argv) {
+  stance::net::ServerConfig net;
+  stance::SceneServiceConfig scenes;
+  std::string data_dir = scenes.data_dir.string();
+  std::string static_dir;
+  std::string log_level = "info";
+  int solver_threads = 2;
+  double idle_seconds = 30.0;
+
+  CLI::App app{"stance-server: interactive posing of human figures (Phillips & Badler 1991)"};
+  app.add_option("--bind", net.bind_address, "address to listen on (IP literal)")
+      ->capture_default_str();
+  app.add_option("--port", net.port, "TCP port; 0 picks a free one")->capture_default_str();
+  app.add_option("--threads", net.threads, "network I/O threads")->capture_default_str();
+  app.add_option("--solver-threads", solver_threads, "threads solving scenes")
+      ->capture_default_str();
+  app.add_option("--data-dir", data_dir, "where scenes are journaled (created if missing)")
+      ->capture_default_str();
+  app.add_option("--static-dir", static_dir, "viewer files served at / (default: none)");
+  app.add_option("--token", net.token, "require this bearer token on the WebSocket handshake");
+  app.add_option("--allow-origin", net.allow_origins,
+                 "browser origins allowed to connect (repeatable); default: any");
+  app.add_option("--max-message", net.max_message_bytes, "largest incoming message, bytes")
+      ->capture_default_str();
+  app.add_option("--max-connections", net.max_connections, "open WebSocket connections")
+      ->capture_default_str();
+  app.add_option("--rate-limit", net.rate_limit_per_second,
+                 "requests per second per connection (0 = unlimited)")
+      ->capture_default_str();
+  app.add_option("--rate-burst", net.rate_limit_burst, "requests a connection may burst")
+      ->capture_default_str();
+  app.add_option("--idle-timeout", idle_seconds, "close connections silent this long, s")
+      ->capture_default_str();
+  app.add_option("--max-scenes", scenes.max_scenes, "scenes the server holds")
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  net.static_dir = static_dir;
+  net.idle_timeout = std::chrono::milliseconds(static_cast<long>(idle_seconds * 1000.0));
+  net.stop_on_signals = true;
+  scenes.data_dir = data_dir;
+  scenes.threads = solver_threads;
+
+  try {
+    stance::net::Metrics metrics;
+    scenes.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
+    scenes.on_error = [&metrics](int code) { metrics.count_error(code); };
+    stance::SceneService service(scenes);
+    stance::net::Server server(net, service, metrics);
+    server.start();
+    spdlog::info("stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "
+                 "{} scene(s)",
+                 net.bind_address, server.port(), net.bind_address, server.port(), data_dir,
+                 service.scene_count());
+    std::printf("Stance is running: open http://%s:%u/ in a browser (Ctrl-C stops it)\n",
+                net.bind_address.c_str(), server.port());
+    std::fflush(stdout);
+    server.wait();
+    service.flush();
+    spdlog::info("stance-server stopped");
+  } catch (const stance::FieldError& e) {
+    std::fprintf(stderr, "stance-server: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stance-server: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

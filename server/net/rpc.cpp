@@ -1,0 +1,78 @@
+#include "net/rpc.hpp"
+
+#include <string>
+
+namespace stance::rpc {
+
+namespace {
+
+/// Serialises for the wire: compact, and a string that is not valid UTF-8 (which a handler might
+/// pass through from somewhere) is repaired with U+FFFD instead of throwing.
+std::string wire(const Json& message) {
+  return message.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+}  // namespace
+
+const char* code_name(int error_code) {
+  switch (error_code) {
+    case code::kParseError:
+      return "parse_error";
+    case code::kInvalidRequest:
+      return "invalid_request";
+    case code::kMethodNotFound:
+      return "method_not_found";
+    case code::kInvalidParams:
+      return "invalid_params";
+    case code::kInternalError:
+      return "internal_error";
+    case code::kUnknownScene:
+      return "unknown_scene";
+    case code::kUnknownConstraint:
+      return "unknown_constraint";
+    case code::kUnknownAction:
+      return "unknown_action";
+    case code::kUnknownSite:
+      return "unknown_site";
+    case code::kStaleRevision:
+      return "stale_revision";
+    case code::kRateLimited:
+      return "rate_limited";
+    case code::kLimitExceeded:
+      return "limit_exceeded";
+    case code::kUnauthorized:
+      return "unauthorized";
+    case code::kStorageFailed:
+      return "storage_failed";
+    case code::kNothingToUndo:
+      return "nothing_to_undo";
+    case code::kUnknownSubscription:
+      return "unknown_subscription";
+    default:
+      return "unknown";
+  }
+}
+
+Error invalid_params(std::string_view field, std::string_view problem) {
+  Error error;
+  error.code = code::kInvalidParams;
+  error.message = std::string(field) + ": " + std::string(problem);
+  error.data = Json{{"field", std::string(field)}};
+  return error;
+}
+
+std::string result_text(const Json& id, const Json& result) {
+  return wire(Json{{"jsonrpc", "2.0"}, {"id", id}, {"result", result}});
+}
+
+std::string error_text(const Json& id, const Error& error) {
+  Json body{{"code", error.code}, {"message", error.message}};
+  if (!error.data.is_null()) body["data"] = error.data;
+  return wire(Json{{"jsonrpc", "2.0"}, {"id", id}, {"error", std::move(body)}});
+}
+
+std::string notification_text(std::string_view method, const Json& params) {
+  return wire(Json{{"jsonrpc", "2.0"}, {"method", std::string(method)}, {"params", params}});
+}
+
+}  // namespace stance::rpc

@@ -1,0 +1,45 @@
+#pragma once
+/// The protocol's per-scene methods as a table: reads answer from a Scene as it is; edits change
+/// a copy of its state and posture (EditContext) which SceneService then solves, journals and
+/// commits — or throws away when anything fails, so a rejected edit changes nothing. Every
+/// handler validates all of its params before changing anything and throws FieldError (bad or
+/// unknown field; field path in the error) or rpc::Error.
+
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "scene/scene.hpp"
+
+namespace stance {
+
+/// What an edit handler works on: copies that become the scene's state on success.
+struct EditContext {
+  const Scene& scene;        ///< the scene before the edit (read only)
+  const nlohmann::json& params;  ///< the request's params without `scene` and `rev`
+  SceneState& next;          ///< the state after the edit
+  Data& data;                ///< the posture after the edit (solved after the handler if `solve`)
+  bool solve = true;         ///< set false by handlers that place the posture themselves
+};
+
+struct SceneMethod {
+  std::string_view name;
+  /// Read: answers from the scene (edit == nullptr).
+  nlohmann::json (*read)(const Scene& scene, const nlohmann::json& params) = nullptr;
+  /// Edit: changes ctx.next / ctx.data, returns the result's method-specific fields.
+  nlohmann::json (*edit)(EditContext& ctx) = nullptr;
+};
+
+/// The method named `name`, or nullptr.
+const SceneMethod* find_scene_method(std::string_view name);
+
+/// Every method name of the table, for server.hello's capabilities.
+std::vector<std::string> scene_method_names();
+
+/// figure.describe's result for a figure.
+nlohmann::json describe_figure(const SceneFigure& figure);
+
+/// scene.get's result: the whole state and the current frame.
+nlohmann::json scene_json(const Scene& scene);
+
+}  // namespace stance

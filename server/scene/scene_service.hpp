@@ -1,0 +1,54 @@
+#pragma once
+/// SceneService: the protocol's methods over many scenes. Scenes live in a registry; every
+/// request naming a scene runs on that scene's strand (edits and solves of one scene are
+/// serialised, different scenes solve in parallel on the service's thread pool). `goal.move`s
+/// that arrive while a solve runs are coalesced: the next solve takes the latest goal of each
+/// constraint, once. Every accepted edit is journaled — synced before its response — and the
+/// scenes are restored from the data directory on start. After each solve the scene's frame is
+/// serialised once and fanned out to its subscribers, each at most at its max_hz.
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+
+#include "net/service.hpp"
+
+namespace stance {
+
+struct SceneServiceConfig {
+  std::filesystem::path data_dir = "stance-data";  ///< scenes/<id>/{snapshot.json,journal.jsonl}
+  int threads = 2;                                 ///< solver threads (strands run on these)
+  std::size_t max_scenes = 1000;                   ///< scene.create beyond this: limit_exceeded
+  double max_frame_hz = 120.0;                     ///< cap on a subscription's max_hz
+  double tick_hz = 60.0;  ///< how often a playing scene advances its clock and sends a frame
+  /// Called with every solve's wall time, s (the transport's /metrics histogram).
+  std::function<void(double)> on_solve;
+  /// Called with the code of every error response the service sends (/metrics errors_total).
+  std::function<void(int)> on_error;
+};
+
+class SceneService final : public net::Service {
+ public:
+  /// Restores every scene under config.data_dir (creating the directory when missing) and
+  /// creates the scene "default" with the default figure when there is none. Throws
+  /// StorageError when the directory cannot be used.
+  explicit SceneService(SceneServiceConfig config);
+  ~SceneService() override;
+  SceneService(const SceneService&) = delete;
+  SceneService& operator=(const SceneService&) = delete;
+
+  void on_connect(const net::PeerPtr& peer) override;
+  void on_disconnect(const net::PeerPtr& peer) override;
+  void on_request(const net::PeerPtr& peer, net::Request req) override;
+  net::Json hello() const override;
+  std::size_t scene_count() const override;
+
+  /// Journals whatever goal moves are not yet on disk and waits for queued work (shutdown).
+  void flush();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stance

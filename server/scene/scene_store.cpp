@@ -1,0 +1,140 @@
+#include "scene/scene_store.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace stance {
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const std::string& what, const fs::path& path, int err) {
+  throw StorageError(what + " " + path.string() + ": " + std::strerror(err));
+}
+
+void write_all(int fd, const std::string& text, const fs::path& path) {
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("cannot write", path, errno);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+}
+
+void sync_dir(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) fail("cannot open", dir, errno);
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) fail("cannot sync", dir, err);
+}
+
+std::uint64_t rev_of(const nlohmann::json& state) {
+  const auto it = state.find("rev");
+  return it != state.end() && it->is_number_unsigned() ? it->get<std::uint64_t>() : 0;
+}
+
+}  // namespace
+
+SceneStore::SceneStore(fs::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw StorageError("cannot create " + dir_.string() + ": " + ec.message());
+  open_journal();
+}
+
+SceneStore::~SceneStore() {
+  if (journal_fd_ >= 0) ::close(journal_fd_);
+}
+
+void SceneStore::open_journal() {
+  const fs::path path = dir_ / "journal.jsonl";
+  journal_fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (journal_fd_ < 0) fail("cannot open", path, errno);
+}
+
+void SceneStore::append(const nlohmann::json& state, bool sync) {
+  const fs::path path = dir_ / "journal.jsonl";
+  const off_t before = ::lseek(journal_fd_, 0, SEEK_END);
+  std::string line = state.dump();
+  line += '\n';
+  try {
+    write_all(journal_fd_, line, path);
+    if (sync && ::fdatasync(journal_fd_) != 0) fail("cannot sync", path, errno);
+  } catch (const StorageError&) {
+    // Cut a partial line off so that the next good record is not glued to it.
+    if (before >= 0 && ::ftruncate(journal_fd_, before) != 0) {
+      // Nothing more can be done; load() skips a line that is not JSON.
+    }
+    throw;
+  }
+  if (++records_ >= compact_every) snapshot(state);
+}
+
+void SceneStore::snapshot(const nlohmann::json& state) {
+  const fs::path tmp = dir_ / "snapshot.json.tmp";
+  const fs::path path = dir_ / "snapshot.json";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot open", tmp, errno);
+  try {
+    write_all(fd, state.dump() + "\n", tmp);
+    if (::fsync(fd) != 0) fail("cannot sync", tmp, errno);
+  } catch (const StorageError&) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  ::close(fd);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot rename", tmp, errno);
+  sync_dir(dir_);
+  // The snapshot now holds everything: start an empty journal.
+  if (::ftruncate(journal_fd_, 0) != 0) fail("cannot truncate", dir_ / "journal.jsonl", errno);
+  records_ = 0;
+}
+
+std::optional<nlohmann::json> SceneStore::load(const fs::path& dir) {
+  std::optional<nlohmann::json> newest;
+  {
+    std::ifstream in(dir / "snapshot.json");
+    if (in) {
+      std::stringstream text;
+      text << in.rdbuf();
+      auto j = nlohmann::json::parse(text.str(), nullptr, false);
+      if (!j.is_discarded()) newest = std::move(j);
+    }
+  }
+  // Only a regular file is a journal (a device or a directory in its place is not read).
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / "journal.jsonl", ec)) return newest;
+  std::ifstream journal(dir / "journal.jsonl");
+  std::string line;
+  while (std::getline(journal, line)) {
+    if (journal.eof()) break;  // no newline: a torn last record
+    auto j = nlohmann::json::parse(line, nullptr, false);
+    // A crash between a snapshot's rename and the journal's truncation leaves older lines
+    // behind it: the newest revision wins, not the last line.
+    if (!j.is_discarded() && (!newest || rev_of(j) >= rev_of(*newest))) newest = std::move(j);
+  }
+  return newest;
+}
+
+void SceneStore::remove() {
+  if (journal_fd_ >= 0) ::close(journal_fd_);
+  journal_fd_ = -1;
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
+  if (ec) throw StorageError("cannot remove " + dir_.string() + ": " + ec.message());
+}
+
+}  // namespace stance

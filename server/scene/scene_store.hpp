@@ -1,0 +1,57 @@
+#pragma once
+/// SceneStore: one scene's files under the data directory — `snapshot.json` (the whole state at
+/// some revision, replaced atomically: temp file, fsync, rename, fsync of the directory) and
+/// `journal.jsonl` (one line per accepted edit since that snapshot, each the whole state after the
+/// edit). Recovery takes the snapshot and the last complete journal line; a torn last line (a
+/// crash mid-write) is ignored, and a failed append is cut off again so the journal never holds
+/// garbage before a good line. Records are whole states rather than commands so that recovery
+/// never re-runs a solve (whose result could depend on a time cap) and is exact.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace stance {
+
+/// A write that did not reach the disk (full disk, I/O error); what was being stored is not
+/// stored, and the edit must not be acknowledged.
+class StorageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class SceneStore {
+ public:
+  /// A store in `dir` (created with its parents when missing). Throws StorageError.
+  explicit SceneStore(std::filesystem::path dir);
+  ~SceneStore();
+  SceneStore(const SceneStore&) = delete;
+  SceneStore& operator=(const SceneStore&) = delete;
+
+  /// Appends `state` (one JSON line); with `sync`, fdatasync before returning. Throws
+  /// StorageError, leaving the journal as it was. Compacts into a new snapshot every
+  /// `compact_every` records.
+  void append(const nlohmann::json& state, bool sync);
+  /// Replaces the snapshot with `state` atomically and empties the journal.
+  void snapshot(const nlohmann::json& state);
+  /// The newest state stored in `dir`: the last complete journal line, else the snapshot; nullopt
+  /// when there is neither. A line that is not JSON (torn) is skipped.
+  static std::optional<nlohmann::json> load(const std::filesystem::path& dir);
+  /// Deletes the scene's files and directory.
+  void remove();
+
+  const std::filesystem::path& dir() const { return dir_; }
+  std::size_t records() const { return records_; }
+  static constexpr std::size_t compact_every = 256;
+
+ private:
+  void open_journal();
+  std::filesystem::path dir_;
+  int journal_fd_ = -1;
+  std::size_t records_ = 0;
+};
+
+}  // namespace stance

@@ -1,0 +1,5 @@
+stance_add_test(load_histogram_test histogram_test.cpp stance_load_core)
+stance_add_test(load_move_tracker_test move_tracker_test.cpp stance_load_core)
+stance_add_test(load_frame_scan_test frame_scan_test.cpp stance_load_core)
+stance_add_test(load_drag_path_test drag_path_test.cpp stance_load_core)
+stance_add_test(load_server_stats_test server_stats_test.cpp stance_load_core)

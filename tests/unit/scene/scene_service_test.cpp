@@ -1,0 +1,438 @@
+// SceneService driven without a network: requests in, responses, notifications and frames out.
+#include "scene/scene_service.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "fake_peer.hpp"
+#include "net/rpc.hpp"
+
+namespace stance {
+namespace {
+
+using nlohmann::json;
+using testing::FakePeer;
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("stance-scene-test-" + name + "-" +
+                                                    std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+// One client: numbered requests, waits for each response.
+struct Client {
+  SceneService& service;
+  std::shared_ptr<FakePeer> peer;
+  int next_id = 1;
+
+  Client(SceneService& s, std::uint64_t id) : service(s), peer(std::make_shared<FakePeer>(id)) {
+    service.on_connect(peer);
+  }
+  json call(const std::string& method, json params = json::object()) {
+    const int id = next_id++;
+    service.on_request(peer, net::Request{id, false, method, std::move(params)});
+    json r = peer->response(id);
+    EXPECT_FALSE(r.is_null()) << method << " got no response";
+    return r;
+  }
+  json result(const std::string& method, json params = json::object()) {
+    json r = call(method, std::move(params));
+    EXPECT_TRUE(r.contains("result")) << method << ": " << r.dump();
+    return r.value("result", json());
+  }
+  void notify(const std::string& method, json params) {
+    service.on_request(peer, net::Request{nullptr, true, method, std::move(params)});
+  }
+  json site(const std::string& name, const std::string& scene = "default") {
+    return result("pose.get", {{"scene", scene}, {"sites", {name}}})["sites"][name]["position"];
+  }
+};
+
+double dist(const json& a, const json& b) {
+  double s = 0;
+  for (int i = 0; i < 3; ++i) s += (a[i].get<double>() - b[i].get<double>()) *
+                                   (a[i].get<double>() - b[i].get<double>());
+  return std::sqrt(s);
+}
+
+int error_code(const json& response) { return response["error"]["code"].get<int>(); }
+
+std::unique_ptr<SceneService> make_service(const fs::path& dir) {
+  SceneServiceConfig config;
+  config.data_dir = dir;
+  config.threads = 2;
+  return std::make_unique<SceneService>(config);
+}
+
+class SceneServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fresh_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    service = make_service(dir);
+  }
+  void TearDown() override {
+    service.reset();
+    fs::remove_all(dir);
+  }
+  fs::path dir;
+  std::unique_ptr<SceneService> service;
+};
+
+TEST_F(SceneServiceTest, StartsWithTheDefaultSceneAndDescribesItsFigure) {
+  Client c(*service, 1);
+  const json scenes = c.result("scene.list")["scenes"];
+  ASSERT_EQ(scenes.size(), 1u);
+  EXPECT_EQ(scenes[0]["id"], "default");
+  const json fig = c.result("figure.describe", {{"scene", "default"}});
+  EXPECT_EQ(fig["joints"].size(), 36u);
+  EXPECT_EQ(fig["segments"].size(), 37u);
+  EXPECT_EQ(fig["dof_order"].size(), 88u);
+  EXPECT_NEAR(fig["total_mass"].get<double>(), 73.0, 1e-9);
+  EXPECT_EQ(service->scene_count(), 1u);
+  EXPECT_TRUE(service->hello()["capabilities"]["methods"].size() > 20);
+}
+
+TEST_F(SceneServiceTest, AReachMovesTheHandAndNotTheFeet) {
+  Client c(*service, 1);
+  const json left = c.site("left_ball"), right = c.site("right_ball");
+  const json hand = c.site("right_palm");
+  const json target = {hand[0].get<double>() - 0.1, hand[1].get<double>() + 0.3,
+                       hand[2].get<double>() + 0.3};
+  const json added = c.result("constraint.add", {{"scene", "default"},
+                                                 {"kind", "position"},
+                                                 {"site", "right_palm"},
+                                                 {"target", {{"position", target}}}});
+  EXPECT_EQ(added["constraint"]["site"], "right_palm");
+  EXPECT_EQ(added["rev"], 1);
+  EXPECT_LT(dist(c.site("right_palm"), target), 2e-3);
+  EXPECT_LT(dist(c.site("left_ball"), left), 1e-3);
+  EXPECT_LT(dist(c.site("right_ball"), right), 1e-3);
+  EXPECT_TRUE(added["frame"]["balance"]["inside"].get<bool>());
+}
+
+TEST_F(SceneServiceTest, GoalMovesAreCoalescedAndTheFrameShowsTheLatest) {
+  Client c(*service, 1);
+  const json sub = c.result("frames.subscribe", {{"scene", "default"}});
+  ASSERT_FALSE(c.peer->notification("frame").is_null());  // the current frame at once
+  const json hand = c.site("right_palm");
+  const std::uint64_t id = c.result("constraint.add", {{"scene", "default"},
+                                                       {"kind", "position"},
+                                                       {"site", "right_palm"},
+                                                       {"target", {{"position", hand}}}})
+                               ["constraint"]["id"];
+  json goal = hand;
+  for (int i = 1; i <= 30; ++i) {
+    goal = {hand[0].get<double>(), hand[1].get<double>() + 0.01 * i, hand[2].get<double>() + 0.005 * i};
+    c.notify("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
+  }
+  // A request after the notifications: answered once the moves before it are solved.
+  const json last = c.call("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
+  ASSERT_TRUE(last.contains("result")) << last.dump();
+  EXPECT_LT(dist(c.site("right_palm"), goal), 2e-3);
+  // Fewer solves than moves: revisions count solves.
+  EXPECT_LE(last["result"]["rev"].get<int>(), 31);
+  EXPECT_GE(last["result"]["rev"].get<int>(), 2);
+  // A drag is one undo step.
+  c.result("scene.undo", {{"scene", "default"}});
+  EXPECT_LT(dist(c.site("right_palm"), hand), 2e-3);
+  EXPECT_TRUE(sub.contains("subscription"));
+}
+
+TEST_F(SceneServiceTest, BendingTheTorsoShiftsTheHipsBackWhileBalanced) {
+  Client c(*service, 1);
+  const json pelvis = c.site("pelvis_centre");
+  const json r = c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.785}});
+  EXPECT_LT(c.site("pelvis_centre")[2].get<double>(), pelvis[2].get<double>() - 0.03);
+  EXPECT_LT(r["frame"]["balance"]["error"].get<double>(), 2e-3);
+  EXPECT_EQ(r["frame"]["solve"]["status"], "converged");
+}
+
+TEST_F(SceneServiceTest, EveryManipulationAnswersWithASolvedFrame) {
+  Client c(*service, 1);
+  const json s = {{"scene", "default"}};
+  auto with = [&](json extra) {
+    json p = s;
+    p.update(extra);
+    return p;
+  };
+  for (const auto& [method, params] : std::vector<std::pair<std::string, json>>{
+           {"manipulate.rotate_pelvis", with({{"twist", 0.2}})},
+           {"manipulate.move_com", with({{"delta", {0.0, -0.1, 0.0}}})},
+           {"manipulate.move_foot", with({{"foot", "right"}, {"delta", {0.05, 0.0, 0.1}}})},
+           {"manipulate.raise_heel", with({{"foot", "right"}, {"angle", 0.3}})},
+           {"manipulate.reset", s},
+           {"manipulate.rise_onto_toes", with({{"rise", 0.03}})},
+           {"behavior.set", with({{"dominant_foot", "right"}, {"head_hold", true}})},
+           {"pose.set", with({{"dofs", {{"elbow_left.flexion", 1.0}}}})}}) {
+    const json r = c.result(method, params);
+    ASSERT_TRUE(r.contains("frame")) << method;
+    EXPECT_EQ(r["frame"]["q"].size(), 88u) << method;
+    for (const auto& q : r["frame"]["q"]) EXPECT_TRUE(std::isfinite(q.get<double>())) << method;
+  }
+  EXPECT_EQ(c.result("behavior.get", s)["dominant_foot"], "right");
+}
+
+TEST_F(SceneServiceTest, BadRequestsGetTheirCodeAndChangeNothing) {
+  Client c(*service, 1);
+  const json before = c.result("scene.get", {{"scene", "default"}});
+  EXPECT_EQ(error_code(c.call("no.such_method")), rpc::code::kMethodNotFound);
+  EXPECT_EQ(error_code(c.call("scene.get", {{"scene", "nope"}})), rpc::code::kUnknownScene);
+  json r = c.call("scene.get");
+  EXPECT_EQ(error_code(r), rpc::code::kInvalidParams);
+  EXPECT_EQ(r["error"]["data"]["field"], "scene");
+  r = c.call("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "tail"},
+                                {"target", {{"position", {0, 1, 0}}}}});
+  EXPECT_EQ(error_code(r), rpc::code::kUnknownSite);
+  EXPECT_EQ(r["error"]["data"]["field"], "site");
+  r = c.call("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "right_palm"},
+                                {"target", {{"position", {0, "high", 0}}}}});
+  EXPECT_EQ(error_code(r), rpc::code::kInvalidParams);
+  EXPECT_EQ(r["error"]["data"]["field"], "target.position[1]");
+  r = c.call("manipulate.bend_torso", {{"scene", "default"}, {"forward", 1e300}});
+  EXPECT_EQ(r["error"]["data"]["field"], "forward");
+  r = c.call("manipulate.bend_torso", {{"scene", "default"}, {"forwards", 0.1}});
+  EXPECT_EQ(r["error"]["data"]["field"], "forwards");
+  EXPECT_EQ(error_code(c.call("goal.move", {{"scene", "default"}, {"constraint", 99}})),
+            rpc::code::kUnknownConstraint);
+  EXPECT_EQ(error_code(c.call("manipulate.reset", {{"scene", "default"}, {"rev", 7}})),
+            rpc::code::kStaleRevision);
+  EXPECT_EQ(error_code(c.call("scene.undo", {{"scene", "default"}})), rpc::code::kNothingToUndo);
+  EXPECT_EQ(error_code(c.call("behavior.set", {{"scene", "default"},
+                                               {"balance", {{"mode", "sideways"}}}})),
+            rpc::code::kInvalidParams);
+  EXPECT_EQ(error_code(c.call("pose.set", {{"scene", "default"},
+                                           {"dofs", {{"knee_left.flexion", 9.0}}}})),
+            rpc::code::kInvalidParams);
+  const json after = c.result("scene.get", {{"scene", "default"}});
+  EXPECT_EQ(after["rev"], before["rev"]);
+  EXPECT_EQ(after["posture"], before["posture"]);
+  EXPECT_EQ(after["behaviors"], before["behaviors"]);
+}
+
+TEST_F(SceneServiceTest, UndoAndRedoRestoreEachState) {
+  Client c(*service, 1);
+  const json s = {{"scene", "default"}};
+  const json q0 = c.result("scene.get", s)["posture"];
+  c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.5}});
+  const json q1 = c.result("scene.get", s)["posture"];
+  c.result("scene.undo", s);
+  EXPECT_EQ(c.result("scene.get", s)["posture"], q0);
+  c.result("scene.redo", s);
+  EXPECT_EQ(c.result("scene.get", s)["posture"], q1);
+  EXPECT_EQ(c.result("scene.get", s)["rev"], 3);
+}
+
+TEST_F(SceneServiceTest, OtherClientsHearOfEditsAndGetFrames) {
+  Client a(*service, 1), b(*service, 2);
+  const json sub = b.result("frames.subscribe", {{"scene", "default"}, {"max_hz", 30},
+                                                 {"fields", {"q", "com"}}});
+  ASSERT_FALSE(b.peer->notification("frame").is_null());
+  a.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.3}});
+  const json changed = b.peer->notification("scene.changed");
+  ASSERT_FALSE(changed.is_null());
+  EXPECT_EQ(changed["params"]["what"], "manipulate.bend_torso");
+  EXPECT_EQ(changed["params"]["rev"], 1);
+  const json frame = b.peer->notification("frame");
+  ASSERT_FALSE(frame.is_null());
+  EXPECT_EQ(frame["params"]["subscription"], sub["subscription"]);
+  EXPECT_EQ(frame["params"]["rev"], 1);
+  EXPECT_TRUE(frame["params"].contains("q"));
+  EXPECT_FALSE(frame["params"].contains("support_polygon"));
+  // The editor is not told of its own edit.
+  EXPECT_TRUE(a.peer->notification("scene.changed", std::chrono::milliseconds(100)).is_null());
+}
+
+TEST_F(SceneServiceTest, FramesRespectMaxHz) {
+  Client c(*service, 1);
+  c.result("frames.subscribe", {{"scene", "default"}, {"max_hz", 4}, {"fields", {"com"}}});
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 20; ++i) {
+    c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.01 * i}});
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  int frames = 0;
+  for (const json& m : c.peer->skipped) frames += m.value("method", "") == "frame";
+  while (c.peer->pending() > 0) frames += c.peer->next().value("method", "") == "frame";
+  EXPECT_LE(frames, static_cast<int>(seconds * 4) + 2);
+  EXPECT_GE(frames, 1);
+}
+
+TEST_F(SceneServiceTest, ScenesAreCreatedWithTheirOwnFigureAndDeleted) {
+  Client c(*service, 1);
+  const json created = c.result("scene.create", {{"name", "small"},
+                                                 {"figure", {{"stature", 1.62}, {"mass", 58}, {"sex", "female"}}}});
+  const std::string id = created["scene"];
+  EXPECT_NEAR(c.result("figure.describe", {{"scene", id}})["total_mass"].get<double>(), 58.0, 1e-9);
+  const json bad = c.call("scene.create", {{"figure", {{"stature", 7}}}});
+  EXPECT_EQ(bad["error"]["data"]["field"], "figure.stature");
+  EXPECT_EQ(c.result("scene.list")["scenes"].size(), 2u);
+  c.result("scene.delete", {{"scene", id}});
+  EXPECT_EQ(error_code(c.call("scene.get", {{"scene", id}})), rpc::code::kUnknownScene);
+  EXPECT_FALSE(fs::exists(dir / "scenes" / id));
+}
+
+TEST_F(SceneServiceTest, EveryAcknowledgedEditSurvivesARestartExactly) {
+  json before;
+  {
+    Client c(*service, 1);
+    c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.4}});
+    c.result("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "left_palm"},
+                                {"target", {{"position", {0.3, 1.2, 0.3}}}}});
+    c.result("scene.create", {{"name", "second"}});
+    before = c.result("scene.get", {{"scene", "default"}});
+  }
+  // No flush: as after a kill, only what was acknowledged is on disk.
+  service.reset();
+  service = make_service(dir);
+  Client c(*service, 2);
+  const json after = c.result("scene.get", {{"scene", "default"}});
+  EXPECT_EQ(after["rev"], before["rev"]);
+  EXPECT_EQ(after["posture"], before["posture"]);
+  EXPECT_EQ(after["constraints"], before["constraints"]);
+  EXPECT_EQ(after["behaviors"], before["behaviors"]);
+  EXPECT_EQ(c.result("scene.list")["scenes"].size(), 2u);
+}
+
+TEST_F(SceneServiceTest, ATornLastRecordIsIgnored) {
+  json good;
+  {
+    Client c(*service, 1);
+    c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.2}});
+    good = c.result("scene.get", {{"scene", "default"}});
+  }
+  service.reset();
+  {
+    std::ofstream journal(dir / "scenes" / "default" / "journal.jsonl", std::ios::app);
+    journal << R"({"name":"default","rev":99,"posture":{"q":[0.1,)";  // crash mid-write
+  }
+  service = make_service(dir);
+  Client c(*service, 2);
+  const json after = c.result("scene.get", {{"scene", "default"}});
+  EXPECT_EQ(after["rev"], good["rev"]);
+  EXPECT_EQ(after["posture"], good["posture"]);
+}
+
+TEST_F(SceneServiceTest, AFullDiskRejectsTheEditInsteadOfAcknowledgingIt) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this system";
+  Client c(*service, 1);
+  const json before = c.result("scene.get", {{"scene", "default"}});
+  // Recreate the service with the journal pointing at a device that is always full.
+  service.reset();
+  const fs::path journal = dir / "scenes" / "default" / "journal.jsonl";
+  service = make_service(dir);
+  service.reset();
+  fs::remove(journal);
+  fs::create_symlink("/dev/full", journal);
+  service = make_service(dir);
+  Client d(*service, 2);
+  const json r = d.call("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.5}});
+  ASSERT_TRUE(r.contains("error")) << r.dump();
+  EXPECT_EQ(error_code(r), rpc::code::kStorageFailed);
+  const json after = d.result("scene.get", {{"scene", "default"}});
+  EXPECT_EQ(after["rev"], before["rev"]);
+  EXPECT_EQ(after["posture"], before["posture"]);
+  service.reset();
+  fs::remove(journal);
+}
+
+TEST_F(SceneServiceTest, AnActionPlaysOnTheClockAndSeeksDeterministically) {
+  Client c(*service, 1);
+  const json s = {{"scene", "default"}};
+  auto with = [&](json extra) {
+    json p = s;
+    p.update(extra);
+    return p;
+  };
+  const json hand = c.site("right_palm");
+  const json target = {hand[0], hand[1].get<double>() + 0.3, hand[2].get<double>() + 0.25};
+  const json made = c.result("action.create", with({{"kind", "reach"},
+                                                    {"site", "right_palm"},
+                                                    {"start", 0.0},
+                                                    {"end", 0.5},
+                                                    {"target", {{"position", target}}}}));
+  const int id = made["action"]["id"];
+  EXPECT_NEAR(made["duration"].get<double>(), 0.5, 1e-12);
+  EXPECT_EQ(c.result("action.list", s)["actions"].size(), 1u);
+  // Creating an action does not move the interactive posture.
+  EXPECT_LT(dist(c.site("right_palm"), hand), 1e-9);
+  // Seek to the end: the hand is at the target; to the middle: part way.
+  c.result("clock.seek", with({{"t", 0.5}}));
+  EXPECT_LT(dist(c.site("right_palm"), target), 5e-3);
+  const json mid1 = c.result("clock.seek", with({{"t", 0.25}}))["frame"]["q"];
+  EXPECT_GT(dist(c.site("right_palm"), hand), 0.05);
+  // Playing to the end and seeking back gives the same posture, bit for bit.
+  c.result("frames.subscribe", with({{"max_hz", 60}, {"fields", {"q"}}}));
+  const json played = c.result("clock.play", with({{"from", 0.0}}));
+  EXPECT_TRUE(played["clock"]["playing"].get<bool>());
+  const json stopped = c.peer->notification("scene.changed", std::chrono::seconds(5));
+  ASSERT_FALSE(stopped.is_null());
+  EXPECT_EQ(stopped["params"]["what"], "clock.stopped");
+  const json mid2 = c.result("clock.seek", with({{"t", 0.25}}))["frame"]["q"];
+  EXPECT_EQ(mid1, mid2);
+  // Frames while playing carried increasing times, from 0 (the play) to the end.
+  std::vector<double> times;
+  for (const json& m : c.peer->skipped) {
+    if (m.value("method", "") == "frame") times.push_back(m["params"]["t"]);
+  }
+  const auto play_start = std::find(times.rbegin(), times.rend(), 0.0);
+  ASSERT_NE(play_start, times.rend());
+  const std::vector<double> played_times(play_start.base() - 1, times.end());
+  EXPECT_GE(played_times.size(), 3u);
+  EXPECT_TRUE(std::is_sorted(played_times.begin(), played_times.end()));
+  EXPECT_NEAR(played_times.back(), 0.5, 1e-9);
+  // Back to interactive posing: the posture before the timeline.
+  c.result("clock.freeze", s);
+  EXPECT_LT(dist(c.site("right_palm"), hand), 1e-9);
+  // Edits of the timeline: update, errors, delete, undo.
+  EXPECT_EQ(c.result("action.update", with({{"action", id}, {"end", 1.0}}))["duration"], 1.0);
+  EXPECT_EQ(error_code(c.call("action.update", with({{"action", 77}, {"end", 1.0}}))),
+            rpc::code::kUnknownAction);
+  const json bad = c.call("action.create", with({{"kind", "reach"}, {"site", "right_palm"},
+                                                 {"start", 1.0}, {"end", 0.5},
+                                                 {"target", {{"position", target}}}}));
+  EXPECT_EQ(error_code(bad), rpc::code::kInvalidParams);
+  c.result("action.delete", with({{"action", id}}));
+  EXPECT_EQ(c.result("action.list", s)["actions"].size(), 0u);
+  c.result("scene.undo", s);
+  EXPECT_EQ(c.result("action.list", s)["actions"].size(), 1u);
+}
+
+TEST_F(SceneServiceTest, MacrosMakeEditableActionsAndTheSceneExportsBvh) {
+  Client c(*service, 1);
+  const json step = c.result("macro.step", {{"scene", "default"}, {"foot", "right"},
+                                            {"direction", "front"}, {"distance", 0.3},
+                                            {"start", 0.0}, {"duration", 2.0}});
+  EXPECT_EQ(step["actions"].size(), 5u);
+  EXPECT_NEAR(step["duration"].get<double>(), 2.0, 1e-9);
+  const json turn = c.result("macro.turn", {{"scene", "default"}, {"angle", 0.5}, {"start", 2.0},
+                                            {"duration", 2.0}});
+  EXPECT_GE(turn["actions"].size(), 5u);
+  const json shift = c.result("macro.shift_weight", {{"scene", "default"}, {"foot", "left"},
+                                                     {"start", 4.0}, {"duration", 1.0}});
+  EXPECT_EQ(shift["actions"].size(), 1u);
+  EXPECT_EQ(error_code(c.call("macro.step", {{"scene", "default"}, {"foot", "right"},
+                                             {"direction", "up"}})),
+            rpc::code::kInvalidParams);
+  // After the step the right foot is 0.3 m further forward.
+  const json before = c.site("right_ball");
+  c.result("clock.seek", {{"scene", "default"}, {"t", 2.0}});
+  EXPECT_NEAR(c.site("right_ball")[2].get<double>() - before[2].get<double>(), 0.3, 0.01);
+  const json bvh = c.result("scene.export", {{"scene", "default"}, {"format", "bvh"},
+                                             {"fps", 10}, {"from", 0}, {"to", 2}});
+  EXPECT_EQ(bvh["frames"], 21);
+  const std::string text = bvh["text"];
+  EXPECT_EQ(text.rfind("HIERARCHY", 0), 0u);
+  EXPECT_NE(text.find("Frames: 21"), std::string::npos);
+  EXPECT_NE(text.find("Frame Time: 0.1"), std::string::npos);
+  EXPECT_EQ(error_code(c.call("scene.export", {{"scene", "default"}, {"format", "fbx"}})),
+            rpc::code::kInvalidParams);
+}
+
+}  // namespace
+}  // namespace stance

@@ -1,0 +1,6 @@
+stance_add_test(action_test action_test.cpp stance_timeline stance_figure)
+stance_add_test(timeline_test timeline_test.cpp stance_timeline stance_figure)
+stance_add_test(clock_test clock_test.cpp stance_timeline)
+stance_add_test(playback_test playback_test.cpp stance_timeline stance_figure)
+stance_add_test(macros_test macros_test.cpp stance_timeline stance_figure)
+stance_add_test(action_json_test action_json_test.cpp stance_timeline stance_figure)
