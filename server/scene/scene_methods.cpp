@@ -64,7 +64,6 @@ json get_pose(const Scene& scene, const json& params) {
   io::expect_object(params, "", {"sites"});
   const Model& model = scene.figure->model;
   json result = frame_json(scene, FrameFields{});
-  result.erase("t");
   if (const json* sites = member(params, "sites")) {
     if (!sites->is_array()) throw FieldError("sites", "expected an array of site names");
     if (sites->size() > static_cast<std::size_t>(model.nsites())) {
@@ -242,7 +241,13 @@ json move_com_method(EditContext& ctx) {
   const Vec3 com = ctx.data.p_W_com;
   Vec3 delta = position_or_delta(ctx.params, com);
   if (std::abs(delta.y()) < 1e-9) delta.y() = 0.0;  // an absolute goal at the current height
-  move_com(ctx.next.behaviors, com, delta);
+  try {
+    move_com(ctx.next.behaviors, com, delta);
+  } catch (const FieldError& e) {
+    // Name the field the client sent.
+    throw FieldError(member(ctx.params, "position") != nullptr ? "position" : "delta",
+                     e.problem());
+  }
   return json::object();
 }
 

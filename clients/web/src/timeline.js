@@ -120,8 +120,11 @@ export class TimelineEditor {
       e.preventDefault();
       const f = e.deltaY < 0 ? 1.2 : 1 / 1.2;
       this.pxPerSecond = Math.min(kMaxPxPerSecond, Math.max(kMinPxPerSecond, this.pxPerSecond * f));
+      this.userZoomed = true;
       this.render();
     }, {passive: false});
+    this.userZoomed = false;  // until Ctrl+wheel, the time axis fits the sequence
+    new ResizeObserver(() => this.render()).observe(this.area);
     this.render();
   }
 
@@ -333,7 +336,11 @@ export class TimelineEditor {
 
   render() {
     const tracks = this.picture.tracks || [];
-    const span = Math.max(5, this.duration + 2);
+    if (!this.userZoomed && this.area.clientWidth > 0) {
+      const fit = (this.area.clientWidth - 24) / Math.max(3, this.duration * 1.1);
+      this.pxPerSecond = Math.min(kMaxPxPerSecond, Math.max(kMinPxPerSecond, fit));
+    }
+    const span = Math.max(this.area.clientWidth / this.pxPerSecond, this.duration + 1);
     const width = span * this.pxPerSecond;
     this.labels.innerHTML = '';
     this.tracks.innerHTML = '';
