@@ -13,6 +13,7 @@ server="${1:-$root/build-test/server/stance-server}"
 chromium="${CHROMIUM:-/usr/bin/chromium}"
 
 [ -x "$server" ] || { echo "test-web: no stance-server at $server (build the stance-server target)" >&2; exit 1; }
+server="$(realpath "$server")"  # the test runs from clients/web
 [ -x "$chromium" ] || { echo "test-web: no Chromium at $chromium (Debian: apt-get install chromium)" >&2; exit 1; }
 
 "$root/scripts/build-web.sh"

@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "common/check.hpp"
 #include "net/metrics.hpp"
@@ -67,10 +67,11 @@ int main(int argc, char** argv) {
     stance::SceneService service(scenes);
     stance::net::Server server(net, service, metrics);
     server.start();
-    spdlog::info("stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "
-                 "{} scene(s)",
-                 net.bind_address, server.port(), net.bind_address, server.port(), data_dir,
-                 service.scene_count());
+    spdlog::info(
+        "stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "
+        "{} scene(s)",
+        net.bind_address, server.port(), net.bind_address, server.port(), data_dir,
+        service.scene_count());
     std::printf("Stance is running: open http://%s:%u/ in a browser (Ctrl-C stops it)\n",
                 net.bind_address.c_str(), server.port());
     std::fflush(stdout);

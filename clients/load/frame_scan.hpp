@@ -22,12 +22,22 @@ struct FrameSummary {
   double solve_micros = NAN;  ///< solve.micros, NaN when the frame carries no `solve`
 };
 
-/// Whether `text` (one JSON-RPC message) is a `frame` notification: its method member, which
-/// Stance writes first after "jsonrpc", is "frame".
-inline bool is_frame(std::string_view text) {
-  const std::string_view head = text.substr(0, 64);
-  return head.find("\"method\":\"frame\"") != std::string_view::npos;
+/// The method of a notification as Stance writes it (`{"jsonrpc":"2.0","method":"<name>",...`:
+/// the members in name order, so a response, whose members are error/id/jsonrpc/result, has no
+/// method there); empty when `text` does not start like one.
+inline std::string_view notification_method(std::string_view text) {
+  constexpr std::string_view kHead = R"({"jsonrpc":"2.0","method":")";
+  if (text.substr(0, kHead.size()) != kHead) return {};
+  const std::string_view rest = text.substr(kHead.size());
+  const std::size_t end = rest.find('"');
+  return end == std::string_view::npos ? std::string_view() : rest.substr(0, end);
 }
+
+/// Whether `text` (one JSON-RPC message) is a notification (see notification_method).
+inline bool is_notification(std::string_view text) { return !notification_method(text).empty(); }
+
+/// Whether `text` is a `frame` notification.
+inline bool is_frame(std::string_view text) { return notification_method(text) == "frame"; }
 
 /// The number after `"key":` in `text`, or nullopt when the key is absent or not followed by a
 /// number.

@@ -2,8 +2,8 @@
 /// An HDR-style log-linear histogram of non-negative integer values (the load tester records
 /// durations in nanoseconds): values from 0 up to `highest` are counted in buckets whose width is
 /// at most value / 2^(bits-1) with 2^bits >= 2 * 10^digits sub-buckets per power of two, so every
-/// recorded value is known to `digits` significant decimal digits (3 digits: 0.1 % or better). Fixed
-/// memory (sized by the constructor), no allocation after it, O(1) record. Not thread-safe.
+/// recorded value is known to `digits` significant decimal digits (3 digits: 0.1 % or better).
+/// Fixed memory (sized by the constructor), no allocation after it, O(1) record. Not thread-safe.
 ///
 ///   LogLinearHistogram h(1'000, 60'000'000'000, 3);   // 1 us .. 60 s in ns, 3 digits
 ///   h.record(123'456);
@@ -32,8 +32,9 @@ class LogLinearHistogram {
     if (highest < 2 * lowest) throw std::invalid_argument("histogram: highest must be >= 2 lowest");
     if (digits < 1 || digits > 5) throw std::invalid_argument("histogram: digits must be 1..5");
     const auto largest_single_unit = static_cast<std::uint64_t>(2 * std::pow(10.0, digits));
-    sub_bucket_bits_ = static_cast<int>(std::bit_width(largest_single_unit - 1));  // 2^bits >= 2 * 10^digits
-    unit_shift_ = static_cast<int>(std::bit_width(lowest)) - 1;                  // unit = 2^shift <= lowest
+    sub_bucket_bits_ =
+        static_cast<int>(std::bit_width(largest_single_unit - 1));  // 2^bits >= 2 * 10^digits
+    unit_shift_ = static_cast<int>(std::bit_width(lowest)) - 1;     // unit = 2^shift <= lowest
     sub_bucket_count_ = std::uint64_t{1} << sub_bucket_bits_;
     sub_bucket_half_ = sub_bucket_count_ / 2;
     highest_ = highest;
@@ -80,7 +81,7 @@ class LogLinearHistogram {
   }
 
   std::uint64_t count() const { return total_; }
-  std::uint64_t clamped() const { return clamped_; }  ///< values recorded above highest
+  std::uint64_t clamped() const { return clamped_; }            ///< values recorded above highest
   std::uint64_t min() const { return total_ == 0 ? 0 : min_; }  ///< exact (after clamping)
   std::uint64_t max() const { return max_; }                    ///< exact (after clamping)
 
@@ -108,7 +109,8 @@ class LogLinearHistogram {
     for (std::size_t i = 0; i < counts_.size(); ++i) {
       if (counts_[i] == 0) continue;
       const std::uint64_t lo = value_at(i);
-      const double mid = 0.5 * (static_cast<double>(lo) + static_cast<double>(highest_equivalent(lo)));
+      const double mid =
+          0.5 * (static_cast<double>(lo) + static_cast<double>(highest_equivalent(lo)));
       sum += mid * static_cast<double>(counts_[i]);
     }
     return sum / static_cast<double>(total_);
@@ -129,13 +131,15 @@ class LogLinearHistogram {
   // Power-of-two bucket of `value`: 0 for values below 2^bits units.
   int bucket_of(std::uint64_t value) const {
     const std::uint64_t scaled = value >> unit_shift_;
-    const auto magnitude = static_cast<int>(std::bit_width(scaled | (sub_bucket_count_ - 1)));  // >= bits
+    const auto magnitude =
+        static_cast<int>(std::bit_width(scaled | (sub_bucket_count_ - 1)));  // >= bits
     return magnitude - sub_bucket_bits_;
   }
 
   std::size_t index_of(std::uint64_t value) const {
     const int b = bucket_of(value);
-    const std::uint64_t sub = value >> (unit_shift_ + b);  // in [0, count) for b == 0, else upper half
+    const std::uint64_t sub =
+        value >> (unit_shift_ + b);  // in [0, count) for b == 0, else upper half
     // Bucket 0 uses all sub-buckets; bucket b > 0 only its upper half, laid out after bucket b-1.
     return static_cast<std::size_t>((static_cast<std::uint64_t>(b) + 1) * sub_bucket_half_ +
                                     (sub - sub_bucket_half_));

@@ -16,12 +16,12 @@
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
-#include <fmt/format.h>
 
 #include "drag_path.hpp"
 #include "frame_scan.hpp"
@@ -53,13 +53,13 @@ struct Stats {
   LogLinearHistogram round_trip = duration_histogram();
   LogLinearHistogram solve = duration_histogram();
   LogLinearHistogram send_lag = duration_histogram();  // actual send - intended send
-  std::uint64_t moves_sent = 0;          // in the window
-  std::uint64_t moves_matched = 0;       // in the window
-  std::uint64_t frames_dragging = 0;     // frames read by dragging connections, in the window
-  std::uint64_t seq_gaps = 0;            // frames a dragging subscription skipped
+  std::uint64_t moves_sent = 0;                        // in the window
+  std::uint64_t moves_matched = 0;                     // in the window
+  std::uint64_t frames_dragging = 0;  // frames read by dragging connections, in the window
+  std::uint64_t seq_gaps = 0;         // frames a dragging subscription skipped
   std::uint64_t probes = 0;
   std::map<std::string, std::uint64_t> errors;  // kind -> count
-  std::vector<std::string> error_samples;        // the first few messages
+  std::vector<std::string> error_samples;       // the first few messages
 
   void error(const std::string& kind, const std::string& message) {
     std::lock_guard lock(mutex);
@@ -125,7 +125,7 @@ struct Dragger {
   std::uint64_t constraint = 0;
   std::uint64_t add_rev = 0;
   DragPath path;
-  std::string move_prefix;    // {"jsonrpc":"2.0","method":"goal.move","params":{...,"position":
+  std::string move_prefix;  // {"jsonrpc":"2.0","method":"goal.move","params":{...,"position":
   std::int64_t first_intended = 0;  // ns, move 1
   std::int64_t period = 0;          // ns between moves
   std::uint64_t next_move = 1;
@@ -162,13 +162,17 @@ struct Window {
 Json histogram_json(const LogLinearHistogram& h) {
   const auto us = [](std::uint64_t v) { return static_cast<double>(v) / kNsPerUs; };
   if (h.count() == 0) {
-    return Json{{"count", 0}, {"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr},
+    return Json{{"count", 0},      {"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr},
                 {"p999", nullptr}, {"max", nullptr}, {"min", nullptr}, {"mean", nullptr}};
   }
-  return Json{{"count", h.count()},          {"p50", us(h.percentile(50.0))},
-              {"p90", us(h.percentile(90.0))}, {"p99", us(h.percentile(99.0))},
-              {"p999", us(h.percentile(99.9))}, {"max", us(h.max())},
-              {"min", us(h.min())},            {"mean", h.mean() / kNsPerUs}};
+  return Json{{"count", h.count()},
+              {"p50", us(h.percentile(50.0))},
+              {"p90", us(h.percentile(90.0))},
+              {"p99", us(h.percentile(99.0))},
+              {"p999", us(h.percentile(99.9))},
+              {"max", us(h.max())},
+              {"min", us(h.min())},
+              {"mean", h.mean() / kNsPerUs}};
 }
 
 // Server counters at one moment.
@@ -347,7 +351,8 @@ class Run {
     auto done = std::make_shared<Countdown>(created_.size());
     for (const auto& id : created_) {
       asio::post(control_->strand(), [this, id, done] {
-        control_->request("scene.delete", Json{{"scene", id}}, [done](const Json&) { done->done(); });
+        control_->request("scene.delete", Json{{"scene", id}},
+                          [done](const Json&) { done->done(); });
       });
     }
     done->wait_for(std::chrono::seconds(30));
@@ -367,10 +372,10 @@ class Run {
   }
 
   void open_control() {
-    control_ = open(asio::make_strand(ioc_), WsConnection::Handlers{
-                                                 nullptr, [this](const std::string& why) {
-                                                   stats_.error("connection", "control: " + why);
-                                                 }});
+    control_ = open(asio::make_strand(ioc_),
+                    WsConnection::Handlers{nullptr, [this](const std::string& why) {
+                                             stats_.error("connection", "control: " + why);
+                                           }});
   }
 
   // ---- idle-scene memory ----
@@ -391,9 +396,9 @@ class Run {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // let the server settle
     const auto after = sample_process(config_.server_pid);
     if (!after) throw std::runtime_error("the server process went away");
-    const double per_scene = (static_cast<double>(after->rss_bytes) -
-                              static_cast<double>(before->rss_bytes)) /
-                             config_.idle_scenes;
+    const double per_scene =
+        (static_cast<double>(after->rss_bytes) - static_cast<double>(before->rss_bytes)) /
+        config_.idle_scenes;
     delete_created();
     Json report{{"mode", "idle_scenes"},
                 {"config", config_json()},
@@ -482,13 +487,14 @@ class Run {
         Dragger& d = *draggers_[i];
         d.conn = std::make_shared<WsConnection>(
             d.scene->strand, endpoint_,
-            WsConnection::Handlers{
-                [this, &d](std::string_view text, const Json* json, Clock::time_point t) {
-                  on_dragger_message(d, text, json, t);
-                },
-                [this, &d](const std::string& why) {
-                  stats_.error("connection", fmt::format("dragging connection {}: {}", d.index, why));
-                }});
+            WsConnection::Handlers{[this, &d](std::string_view text, Clock::time_point t) {
+                                     on_dragger_message(d, text, t);
+                                   },
+                                   [this, &d](const std::string& why) {
+                                     stats_.error(
+                                         "connection",
+                                         fmt::format("dragging connection {}: {}", d.index, why));
+                                   }});
         const auto fail = [batch, index = d.index](const std::string& why) {
           batch->fail(fmt::format("dragging connection {}: {}", index, why));
         };
@@ -549,7 +555,8 @@ class Run {
 
   void set_up_subscribers() {
     const std::string scene = scenes_.front()->id;
-    for (int i = 0; i < config_.subscribers; ++i) subscribers_.push_back(std::make_unique<Subscriber>());
+    for (int i = 0; i < config_.subscribers; ++i)
+      subscribers_.push_back(std::make_unique<Subscriber>());
     for (std::size_t first = 0; first < subscribers_.size();
          first += static_cast<std::size_t>(config_.setup_batch)) {
       const std::size_t last =
@@ -559,13 +566,13 @@ class Run {
         Subscriber& s = *subscribers_[i];
         s.conn = std::make_shared<WsConnection>(
             asio::make_strand(ioc_), endpoint_,
-            WsConnection::Handlers{
-                [this, &s](std::string_view text, const Json* json, Clock::time_point t) {
-                  on_subscriber_message(s, text, json, t);
-                },
-                [this, i](const std::string& why) {
-                  stats_.error("connection", fmt::format("subscriber {}: {}", i, why));
-                }});
+            WsConnection::Handlers{[this, &s](std::string_view text, Clock::time_point t) {
+                                     on_subscriber_message(s, text, t);
+                                   },
+                                   [this, i](const std::string& why) {
+                                     stats_.error("connection",
+                                                  fmt::format("subscriber {}: {}", i, why));
+                                   }});
         const auto fail = [batch, i](const std::string& why) {
           batch->fail(fmt::format("subscriber {}: {}", i, why));
         };
@@ -648,10 +655,9 @@ class Run {
     }
   }
 
-  void on_dragger_message(Dragger& d, std::string_view text, const Json* json,
-                          Clock::time_point received) {
-    if (json != nullptr) {
-      on_notification(*json, fmt::format("dragging connection {}", d.index));
+  void on_dragger_message(Dragger& d, std::string_view text, Clock::time_point received) {
+    if (!is_frame(text)) {
+      on_notification(text, "dragging connection " + std::to_string(d.index));
       return;
     }
     const auto frame = scan_frame(text);
@@ -670,10 +676,12 @@ class Run {
       if (window_.contains(t)) {
         ++stats_.frames_dragging;
         if (frame->rev > s.last_solve_rev && std::isfinite(frame->solve_micros)) {
-          stats_.solve.record(static_cast<std::uint64_t>(std::max(0.0, frame->solve_micros) * 1000.0));
+          stats_.solve.record(
+              static_cast<std::uint64_t>(std::max(0.0, frame->solve_micros) * 1000.0));
         }
       }
-      if (d.last_seq != 0 && frame->seq > d.last_seq + 1) stats_.seq_gaps += frame->seq - d.last_seq - 1;
+      if (d.last_seq != 0 && frame->seq > d.last_seq + 1)
+        stats_.seq_gaps += frame->seq - d.last_seq - 1;
       record_locked(matches);
     }
     d.last_seq = frame->seq;
@@ -685,7 +693,8 @@ class Run {
     for (const MoveMatch& m : matches) {
       if (!window_.contains(m.intended)) continue;
       ++stats_.moves_matched;
-      stats_.round_trip.record(static_cast<std::uint64_t>(std::max<std::int64_t>(0, m.round_trip())));
+      stats_.round_trip.record(
+          static_cast<std::uint64_t>(std::max<std::int64_t>(0, m.round_trip())));
     }
   }
 
@@ -715,16 +724,16 @@ class Run {
       std::lock_guard lock(stats_.mutex);
       ++stats_.probes;
     }
-    s.editors.front()->conn->request(
-        "scene.get", Json{{"scene", s.id}}, [this, &s, then](const Json& r) {
-          s.probing = false;
-          if (!r.contains("result")) {
-            stats_.error("probe", "scene.get: " + error_text(r));
-          } else {
-            apply_anchor(s, r["result"]);
-          }
-          if (then) then();
-        });
+    s.editors.front()->conn->request("scene.get", Json{{"scene", s.id}},
+                                     [this, &s, then](const Json& r) {
+                                       s.probing = false;
+                                       if (!r.contains("result")) {
+                                         stats_.error("probe", "scene.get: " + error_text(r));
+                                       } else {
+                                         apply_anchor(s, r["result"]);
+                                       }
+                                       if (then) then();
+                                     });
   }
 
   void apply_anchor(SceneRun& s, const Json& state) {
@@ -795,11 +804,10 @@ class Run {
     return resolved;
   }
 
-  void on_subscriber_message(Subscriber& s, std::string_view text, const Json* json,
-                             Clock::time_point received) {
-    if (json != nullptr) {
+  void on_subscriber_message(Subscriber& s, std::string_view text, Clock::time_point received) {
+    if (!is_frame(text)) {
       s.notifications.fetch_add(1, std::memory_order_relaxed);
-      on_notification(*json, "subscriber");
+      on_notification(text, "subscriber");
       return;
     }
     const auto frame = scan_frame(text);
@@ -812,16 +820,13 @@ class Run {
     if (window_.contains(ns(received))) s.frames_window.fetch_add(1, std::memory_order_relaxed);
   }
 
-  void on_notification(const Json& message, const std::string& who) {
-    if (message.is_discarded() || !message.is_object()) {
-      stats_.error("bad_message", who + ": a message that is not a JSON object");
-      return;
-    }
-    const std::string method = message.value("method", std::string());
+  // Notifications other than frames, and messages that are neither notifications nor responses.
+  void on_notification(std::string_view text, const std::string& who) {
+    const std::string_view method = notification_method(text);
     if (method == "server.warning") {
-      stats_.error("server_warning", who + ": " + message["params"].dump());
+      stats_.error("server_warning", who + ": " + std::string(text.substr(0, 300)));
     } else if (method.empty()) {
-      stats_.error("unexpected", who + ": " + message.dump().substr(0, 200));
+      stats_.error("unexpected", who + ": " + std::string(text.substr(0, 200)));
     }
     // server.hello and scene.changed need nothing.
   }
@@ -882,15 +887,13 @@ class Run {
         notes += s->notifications.load();
       }
       per_subscriber = sum / static_cast<double>(subscribers_.size());
-      subscribers = Json{{"count", subscribers_.size()},
-                         {"max_hz", config_.subscriber_hz},
-                         {"frames", frames_subscribers},
-                         {"frames_per_second_mean", per_subscriber},
-                         {"frames_per_second_min", lo},
-                         {"frames_per_second_max", hi},
+      subscribers = Json{{"count", subscribers_.size()}, {"max_hz", config_.subscriber_hz},
+                         {"frames", frames_subscribers}, {"frames_per_second_mean", per_subscriber},
+                         {"frames_per_second_min", lo},  {"frames_per_second_max", hi},
                          {"other_notifications", notes}};
     }
-    const std::uint64_t unmatched_window = stats_.moves_sent - std::min(stats_.moves_sent, stats_.moves_matched);
+    const std::uint64_t unmatched_window =
+        stats_.moves_sent - std::min(stats_.moves_sent, stats_.moves_matched);
     Json report{
         {"mode", "drag"},
         {"config", config_json()},
@@ -931,7 +934,8 @@ class Run {
     std::uint64_t errors = 0;
     for (const auto& [kind, n] : stats_.errors) errors += n;
     const Json server_errors = report["server_metrics"]["errors"];
-    if (server_errors.is_number()) errors += static_cast<std::uint64_t>(server_errors.get<double>());
+    if (server_errors.is_number())
+      errors += static_cast<std::uint64_t>(server_errors.get<double>());
     report["errors"] = errors;
     return report;
   }
@@ -1033,40 +1037,40 @@ std::string summary_text(const Json& report) {
   const auto row = [&](const char* name, const Json& h) {
     out << fmt::format("  {:<12} p50 {:>9} p90 {:>9} p99 {:>9} p99.9 {:>9} max {:>9} us  (n={})\n",
                        name, num(h["p50"], "{:.1f}"), num(h["p90"], "{:.1f}"),
-                       num(h["p99"], "{:.1f}"), num(h["p999"], "{:.1f}"),
-                       num(h["max"], "{:.1f}"), h.value("count", 0));
+                       num(h["p99"], "{:.1f}"), num(h["p999"], "{:.1f}"), num(h["max"], "{:.1f}"),
+                       h.value("count", 0));
   };
   if (report.value("mode", std::string()) == "idle_scenes") {
     const Json& i = report["idle_scenes"];
-    out << fmt::format("idle scenes: {} created, server RSS {:.1f} MB -> {:.1f} MB, {:.1f} KB per "
-                       "scene\n",
-                       i["count"].get<int>(), i["rss_before_bytes"].get<double>() / 1e6,
-                       i["rss_after_bytes"].get<double>() / 1e6,
-                       i["bytes_per_scene"].get<double>() / 1024.0);
+    out << fmt::format(
+        "idle scenes: {} created, server RSS {:.1f} MB -> {:.1f} MB, {:.1f} KB per "
+        "scene\n",
+        i["count"].get<int>(), i["rss_before_bytes"].get<double>() / 1e6,
+        i["rss_after_bytes"].get<double>() / 1e6, i["bytes_per_scene"].get<double>() / 1024.0);
     out << fmt::format("errors: {}\n", report["errors"].get<std::uint64_t>());
     return out.str();
   }
   const Json& c = report["config"];
-  out << fmt::format("stance-load: {} connection(s) over {} scene(s) at {} Hz for {} s, {} "
-                     "subscriber(s)\n",
-                     c["connections"].get<int>(), c["scenes"].get<int>(),
-                     c["rate_hz"].get<double>(), c["duration_s"].get<double>(),
-                     c["subscribers"].get<int>());
+  out << fmt::format(
+      "stance-load: {} connection(s) over {} scene(s) at {} Hz for {} s, {} "
+      "subscriber(s)\n",
+      c["connections"].get<int>(), c["scenes"].get<int>(), c["rate_hz"].get<double>(),
+      c["duration_s"].get<double>(), c["subscribers"].get<int>());
   row("round trip", report["round_trip_us"]);
   row("solve", report["solve_us"]);
   row("send lag", report["send_lag_us"]);
-  out << fmt::format("  moves sent {}, matched {}, unmatched {}, coalesced {}, probes {}\n",
-                     report["moves_sent"].get<std::uint64_t>(),
-                     report["moves_matched"].get<std::uint64_t>(),
-                     report["moves_unmatched"].get<std::uint64_t>(),
-                     report["moves_coalesced"].get<std::uint64_t>(),
-                     report["probes"].get<std::uint64_t>());
-  out << fmt::format("  frames received {} (dragging {}, subscribers {}), dropped by the server {}\n",
-                     report["frames_received"].get<std::uint64_t>(),
-                     report["frames_received_dragging"].get<std::uint64_t>(),
-                     report["frames_received"].get<std::uint64_t>() -
-                         report["frames_received_dragging"].get<std::uint64_t>(),
-                     num(report["frames_dropped"], "{:.0f}"));
+  out << fmt::format(
+      "  moves sent {}, matched {}, unmatched {}, coalesced {}, probes {}\n",
+      report["moves_sent"].get<std::uint64_t>(), report["moves_matched"].get<std::uint64_t>(),
+      report["moves_unmatched"].get<std::uint64_t>(),
+      report["moves_coalesced"].get<std::uint64_t>(), report["probes"].get<std::uint64_t>());
+  out << fmt::format(
+      "  frames received {} (dragging {}, subscribers {}), dropped by the server {}\n",
+      report["frames_received"].get<std::uint64_t>(),
+      report["frames_received_dragging"].get<std::uint64_t>(),
+      report["frames_received"].get<std::uint64_t>() -
+          report["frames_received_dragging"].get<std::uint64_t>(),
+      num(report["frames_dropped"], "{:.0f}"));
   if (report["subscribers"].is_object()) {
     const Json& s = report["subscribers"];
     out << fmt::format("  per subscriber {:.1f} frames/s (min {:.1f}, max {:.1f}) at max_hz {}\n",

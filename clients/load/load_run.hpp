@@ -25,13 +25,13 @@ namespace stance::load {
 struct LoadConfig {
   std::string url = "ws://127.0.0.1:8080/ws";  ///< the server's WebSocket endpoint
   std::string token;                           ///< bearer token, when the server wants one
-  int connections = 1;         ///< dragging connections; connection i drags scene i % scenes
-  int scenes = 1;              ///< scenes created for the run (deleted after it)
-  bool use_default = false;    ///< with scenes == 1: drag the existing scene "default" instead
-  double rate = 60.0;          ///< goal.moves per second per dragging connection, Hz
-  double duration = 10.0;      ///< measured time, s
-  double warmup = 1.0;         ///< dragging before the measured window, s
-  int subscribers = 0;         ///< passive connections subscribed to scene 0's frames
+  int connections = 1;          ///< dragging connections; connection i drags scene i % scenes
+  int scenes = 1;               ///< scenes created for the run (deleted after it)
+  bool use_default = false;     ///< with scenes == 1: drag the existing scene "default" instead
+  double rate = 60.0;           ///< goal.moves per second per dragging connection, Hz
+  double duration = 10.0;       ///< measured time, s
+  double warmup = 1.0;          ///< dragging before the measured window, s
+  int subscribers = 0;          ///< passive connections subscribed to scene 0's frames
   double subscriber_hz = 30.0;  ///< their frames.subscribe max_hz
   double drag_hz = 120.0;       ///< the dragging connections' frames.subscribe max_hz
   int threads = 2;              ///< client I/O threads

@@ -117,7 +117,8 @@ void MoveTracker::match(int editor, std::vector<MoveMatch>& out) {
     ++e.matched;
   }
   // Frames that arrived before the oldest pending move was sent cannot reflect it.
-  while (!e.frames.empty() && (e.pending.empty() || e.frames.front().received < e.pending.front().sent)) {
+  while (!e.frames.empty() &&
+         (e.pending.empty() || e.frames.front().received < e.pending.front().sent)) {
     e.frames.pop_front();
   }
 }

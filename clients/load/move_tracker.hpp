@@ -36,10 +36,10 @@ namespace stance::load {
 /// A move matched to the first frame that provably reflects it.
 struct MoveMatch {
   int editor = 0;
-  std::uint64_t move = 0;         ///< 1-based index of the editor's move
-  std::int64_t intended = 0;      ///< when the move was meant to be sent, ns
-  std::int64_t received = 0;      ///< when the matching frame arrived, ns
-  std::uint64_t frame_rev = 0;    ///< that frame's rev
+  std::uint64_t move = 0;       ///< 1-based index of the editor's move
+  std::int64_t intended = 0;    ///< when the move was meant to be sent, ns
+  std::int64_t received = 0;    ///< when the matching frame arrived, ns
+  std::uint64_t frame_rev = 0;  ///< that frame's rev
   std::int64_t round_trip() const { return received - intended; }
 };
 

@@ -24,7 +24,8 @@ std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) {
     s.remove_prefix(1);
   }
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -54,8 +55,7 @@ std::map<std::string, double> parse_prometheus(std::string_view text) {
     if (line.empty() || line.front() == '#') continue;
     // The value follows the name (and its {labels}, which may hold spaces inside quotes).
     const std::size_t close = line.find('}');
-    const std::size_t name_end =
-        line.find(' ', close == std::string_view::npos ? 0 : close);
+    const std::size_t name_end = line.find(' ', close == std::string_view::npos ? 0 : close);
     if (name_end == std::string_view::npos) continue;
     std::string_view value = trim(line.substr(name_end + 1));
     value = value.substr(0, value.find(' '));  // an optional timestamp follows
@@ -77,8 +77,7 @@ std::optional<double> metric_sum(const std::map<std::string, double>& samples,
 }
 
 std::optional<std::string> http_get(const std::string& host, std::uint16_t port,
-                                    const std::string& target, int timeout_ms,
-                                    std::string* error) {
+                                    const std::string& target, int timeout_ms, std::string* error) {
   asio::io_context ioc;
   beast::tcp_stream stream(ioc);
   http::request<http::empty_body> req{http::verb::get, target, 11};
@@ -141,13 +140,13 @@ std::optional<double> parse_proc_stat_cpu(std::string_view stat, long ticks_per_
   return ticks / static_cast<double>(ticks_per_second);
 }
 
-std::optional<std::uint64_t> parse_proc_status_bytes(std::string_view status, std::string_view key) {
+std::optional<std::uint64_t> parse_proc_status_bytes(std::string_view status,
+                                                     std::string_view key) {
   while (!status.empty()) {
     const std::size_t eol = status.find('\n');
     const std::string_view line = status.substr(0, eol);
     status = eol == std::string_view::npos ? std::string_view() : status.substr(eol + 1);
-    if (line.size() <= key.size() || line.substr(0, key.size()) != key ||
-        line[key.size()] != ':') {
+    if (line.size() <= key.size() || line.substr(0, key.size()) != key || line[key.size()] != ':') {
       continue;
     }
     std::string_view value = trim(line.substr(key.size() + 1));

@@ -27,8 +27,8 @@ std::optional<std::string> http_get(const std::string& host, std::uint16_t port,
 
 /// A process's CPU time and memory.
 struct ProcessSample {
-  double cpu_seconds = 0.0;        ///< user + system time so far
-  std::uint64_t rss_bytes = 0;     ///< VmRSS
+  double cpu_seconds = 0.0;          ///< user + system time so far
+  std::uint64_t rss_bytes = 0;       ///< VmRSS
   std::uint64_t peak_rss_bytes = 0;  ///< VmHWM
 };
 

@@ -74,12 +74,12 @@ void WsConnection::on_connect(beast::error_code ec) {
   if (ec) return fail("connect: " + ec.message());
   auto& stream = beast::get_lowest_layer(ws_);
   stream.socket().set_option(tcp::no_delay(true), ec);  // small messages go out at once
-  ws_.set_option(websocket::stream_base::decorator([token = endpoint_.token](
-                                                       websocket::request_type& req) {
-    req.set(http::field::sec_websocket_protocol, "stance.v1");
-    req.set(http::field::user_agent, "stance-load");
-    if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
-  }));
+  ws_.set_option(
+      websocket::stream_base::decorator([token = endpoint_.token](websocket::request_type& req) {
+        req.set(http::field::sec_websocket_protocol, "stance.v1");
+        req.set(http::field::user_agent, "stance-load");
+        if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
+      }));
   const std::string host = endpoint_.host + ":" + std::to_string(endpoint_.port);
   ws_.async_handshake(handshake_response_, host, endpoint_.target,
                       beast::bind_front_handler(&WsConnection::on_handshake, shared_from_this()));
@@ -96,8 +96,8 @@ void WsConnection::on_handshake(beast::error_code ec) {
   }
   beast::get_lowest_layer(ws_).expires_never();
   // The server pings when idle; Beast answers. No client-side idle limit: a run may be quiet.
-  websocket::stream_base::timeout timeouts = websocket::stream_base::timeout::suggested(
-      beast::role_type::client);
+  websocket::stream_base::timeout timeouts =
+      websocket::stream_base::timeout::suggested(beast::role_type::client);
   timeouts.idle_timeout = websocket::stream_base::none();
   ws_.set_option(timeouts);
   ws_.read_message_max(std::uint64_t{64} << 20);
@@ -128,8 +128,20 @@ void WsConnection::on_read(beast::error_code ec, std::size_t /*bytes*/) {
   }
   const auto data = buffer_.cdata();
   const std::string_view text(static_cast<const char*>(data.data()), data.size());
-  if (is_frame(text)) {
-    if (handlers_.on_message) handlers_.on_message(text, nullptr, received);
+  // No exception leaves the handler: one from the owner's callbacks (an unexpected response
+  // shape) ends the connection with its message.
+  try {
+    dispatch(text, received);
+  } catch (const std::exception& e) {
+    return fail(std::string("handling a message: ") + e.what());
+  }
+  buffer_.consume(buffer_.size());
+  if (!ended_) do_read();
+}
+
+void WsConnection::dispatch(std::string_view text, Clock::time_point received) {
+  if (is_notification(text)) {
+    if (handlers_.on_message) handlers_.on_message(text, received);
   } else {
     const Json message = Json::parse(text, nullptr, false);
     const auto id = message.is_object() ? message.find("id") : message.end();
@@ -142,11 +154,9 @@ void WsConnection::on_read(beast::error_code ec, std::size_t /*bytes*/) {
         callback(message);
       }
     } else if (handlers_.on_message) {
-      handlers_.on_message(text, &message, received);
+      handlers_.on_message(text, received);  // not a response of ours: the owner reports it
     }
   }
-  buffer_.consume(buffer_.size());
-  if (!ended_) do_read();
 }
 
 void WsConnection::send(std::string text) {

@@ -49,11 +49,11 @@ Endpoint parse_ws_url(std::string_view url);
 class WsConnection : public std::enable_shared_from_this<WsConnection> {
  public:
   struct Handlers {
-    /// A message that is not a response to one of this connection's requests: frames (with
-    /// `json` null: the owner scans them, see frame_scan.hpp) and other notifications (parsed).
+    /// A message that is not a response to one of this connection's requests, as text:
+    /// notifications (frames, scene.changed, server.hello, server.warning: the owner scans what
+    /// it needs, see frame_scan.hpp, without parsing every message) and anything unexpected.
     /// `received` is the time the whole message had been read.
-    std::function<void(std::string_view text, const Json* json, Clock::time_point received)>
-        on_message;
+    std::function<void(std::string_view text, Clock::time_point received)> on_message;
     /// The connection ended without close() having been called: why.
     std::function<void(const std::string& why)> on_closed;
   };
@@ -84,6 +84,7 @@ class WsConnection : public std::enable_shared_from_this<WsConnection> {
   void on_handshake(boost::beast::error_code ec);
   void do_read();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
+  void dispatch(std::string_view text, Clock::time_point received);
   void do_write();
   void on_write(boost::beast::error_code ec, std::size_t bytes);
   void fail(const std::string& why);

@@ -53,8 +53,8 @@ double number_at(const Json& obj, std::string_view key, std::string_view prefix,
 }
 
 std::uint64_t count(const Json& value, const std::string& field, std::uint64_t hi) {
-  if (!value.is_number_integer() || (value.is_number_integer() && value.get<std::int64_t>() < 0 &&
-                                     !value.is_number_unsigned())) {
+  if (!value.is_number_integer() ||
+      (value.is_number_integer() && value.get<std::int64_t>() < 0 && !value.is_number_unsigned())) {
     throw FieldError(field, "expected a non-negative integer");
   }
   const std::uint64_t x = value.get<std::uint64_t>();
@@ -84,8 +84,8 @@ Eigen::Matrix<double, N, 1> numbers(const Json& value, const std::string& field,
   if (!value.is_array() || value.size() != N) throw FieldError(field, shape);
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) {
-    v[i] = number(value[static_cast<std::size_t>(i)], field + "[" + std::to_string(i) + "]",
-                  -limit, limit);
+    v[i] = number(value[static_cast<std::size_t>(i)], field + "[" + std::to_string(i) + "]", -limit,
+                  limit);
   }
   return v;
 }

@@ -5,10 +5,10 @@
 
 #include "behavior/manipulations.hpp"
 #include "common/check.hpp"
+#include "export/bvh.hpp"
 #include "kinematics/center_of_mass.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "net/rpc.hpp"
-#include "export/bvh.hpp"
 #include "scene/json_io.hpp"
 #include "timeline/action_json.hpp"
 #include "timeline/macros.hpp"
@@ -16,8 +16,8 @@
 namespace stance {
 namespace {
 
-using nlohmann::json;
 using io::member;
+using nlohmann::json;
 
 constexpr double kMaxAngle = 2.0 * M_PI;
 
@@ -239,14 +239,26 @@ Vec3 position_or_delta(const json& params, const Vec3& current) {
 json move_com_method(EditContext& ctx) {
   io::expect_object(ctx.params, "", {"position", "delta"});
   const Vec3 com = ctx.data.p_W_com;
-  Vec3 delta = position_or_delta(ctx.params, com);
-  if (std::abs(delta.y()) < 1e-9) delta.y() = 0.0;  // an absolute goal at the current height
+  const Behaviors& b = ctx.next.behaviors;
+  Vec3 delta;
+  if (const json* p = member(ctx.params, "position")) {
+    if (member(ctx.params, "delta") != nullptr) {
+      throw FieldError("position", "give exactly one of position and delta");
+    }
+    // Absolute: x, z the balance point, y the height, whatever the goals are now.
+    const Vec3 goal = io::vec3(*p, "position");
+    const Vec3 from = b.balance.mode == BalanceMode::kFixed ? b.balance.point : com;
+    const double height = b.balance.hold_height ? b.balance.height : com.y();
+    delta = Vec3(goal.x() - from.x(), goal.y() - height, goal.z() - from.z());
+  } else {
+    delta = position_or_delta(ctx.params, com);
+  }
+  if (std::abs(delta.y()) < 1e-9) delta.y() = 0.0;  // at the height held now
   try {
     move_com(ctx.next.behaviors, com, delta);
   } catch (const FieldError& e) {
     // Name the field the client sent.
-    throw FieldError(member(ctx.params, "position") != nullptr ? "position" : "delta",
-                     e.problem());
+    throw FieldError(member(ctx.params, "position") != nullptr ? "position" : "delta", e.problem());
   }
   return json::object();
 }
@@ -274,7 +286,8 @@ json move_foot_method(EditContext& ctx) {
 json raise_heel_method(EditContext& ctx) {
   io::expect_object(ctx.params, "", {"foot", "angle"});
   const Foot foot = foot_param(ctx.params);
-  raise_heel(ctx.next.behaviors, foot, io::number_at(ctx.params, "angle", "", std::nullopt, 0.0, 1.2));
+  raise_heel(ctx.next.behaviors, foot,
+             io::number_at(ctx.params, "angle", "", std::nullopt, 0.0, 1.2));
   return json::object();
 }
 
@@ -359,8 +372,7 @@ json set_timeline(EditContext& ctx) {
   io::expect_object(ctx.params, "", {"settings"});
   const json* st = member(ctx.params, "settings");
   if (st == nullptr) throw FieldError("settings", "missing");
-  const TimelineSettings settings =
-      settings_from_json(*st, "settings", ctx.next.timeline.settings);
+  const TimelineSettings settings = settings_from_json(*st, "settings", ctx.next.timeline.settings);
   validate_settings(settings, "settings");
   ctx.next.timeline.settings = settings;
   ctx.solve = false;
@@ -428,10 +440,10 @@ json step_macro(EditContext& ctx) {
 json turn_macro(EditContext& ctx) {
   io::expect_object(ctx.params, "", {"angle", "start", "duration"});
   const double start = start_param(ctx.params);
-  return add_macro(ctx, turn(behaviors_at(ctx, start), ctx.scene.figure->rig,
-                             io::number_at(ctx.params, "angle", "", std::nullopt, -kMaxAngle,
-                                           kMaxAngle),
-                             start, duration_param(ctx.params, 4.0)));
+  return add_macro(
+      ctx, turn(behaviors_at(ctx, start), ctx.scene.figure->rig,
+                io::number_at(ctx.params, "angle", "", std::nullopt, -kMaxAngle, kMaxAngle), start,
+                duration_param(ctx.params, 4.0)));
 }
 
 // ---- export ----

@@ -15,11 +15,11 @@ namespace stance {
 
 /// What an edit handler works on: copies that become the scene's state on success.
 struct EditContext {
-  const Scene& scene;        ///< the scene before the edit (read only)
+  const Scene& scene;            ///< the scene before the edit (read only)
   const nlohmann::json& params;  ///< the request's params without `scene` and `rev`
-  SceneState& next;          ///< the state after the edit
-  Data& data;                ///< the posture after the edit (solved after the handler if `solve`)
-  bool solve = true;         ///< set false by handlers that place the posture themselves
+  SceneState& next;              ///< the state after the edit
+  Data& data;         ///< the posture after the edit (solved after the handler if `solve`)
+  bool solve = true;  ///< set false by handlers that place the posture themselves
 };
 
 struct SceneMethod {

@@ -7,11 +7,11 @@
 #include <mutex>
 #include <shared_mutex>
 
+#include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
-#include <spdlog/spdlog.h>
 
 #include "common/check.hpp"
 #include "net/rpc.hpp"
@@ -55,8 +55,11 @@ std::string scene_param(const json& params) {
 // One scene with its strand and timers; every member is touched only on `strand`.
 struct SceneEntry {
   SceneEntry(asio::thread_pool& pool, std::unique_ptr<Scene> s)
-      : scene(std::move(s)), strand(asio::make_strand(pool)), frame_timer(strand),
-        journal_timer(strand), tick_timer(strand) {}
+      : scene(std::move(s)),
+        strand(asio::make_strand(pool)),
+        frame_timer(strand),
+        journal_timer(strand),
+        tick_timer(strand) {}
   std::unique_ptr<Scene> scene;
   asio::strand<asio::thread_pool::executor_type> strand;
   asio::steady_timer frame_timer;
@@ -178,11 +181,11 @@ struct SceneService::Impl {
       reply_error(peer, req, to_rpc_error(e));
     } catch (const StorageError& e) {
       spdlog::error("{}: {}", req.method, e.what());
-      reply_error(peer, req,
-                  rpc::Error{rpc::code::kStorageFailed,
-                             std::string("the edit could not be stored and was not applied: ") +
-                                 e.what(),
-                             json()});
+      reply_error(
+          peer, req,
+          rpc::Error{rpc::code::kStorageFailed,
+                     std::string("the edit could not be stored and was not applied: ") + e.what(),
+                     json()});
     } catch (const std::exception& e) {
       spdlog::error("{}: internal error: {}", req.method, e.what());
       reply_error(peer, req, rpc::Error{rpc::code::kInternalError, e.what(), json()});
@@ -197,8 +200,8 @@ struct SceneService::Impl {
       const std::uint64_t expected = io::count(*rev, "rev", UINT64_MAX);
       if (expected != scene.state.rev) {
         throw rpc::Error{rpc::code::kStaleRevision,
-                         "the scene is at revision " + std::to_string(scene.state.rev) +
-                             ", not " + std::to_string(expected),
+                         "the scene is at revision " + std::to_string(scene.state.rev) + ", not " +
+                             std::to_string(expected),
                          json{{"field", "rev"}, {"rev", scene.state.rev}}};
       }
       p.erase("rev");
@@ -350,8 +353,8 @@ struct SceneService::Impl {
         const bool undo = req.method == "scene.undo";
         auto& from = undo ? scene.undo : scene.redo;
         if (from.empty()) {
-          throw rpc::Error{rpc::code::kNothingToUndo,
-                           undo ? "nothing to undo" : "nothing to redo", json()};
+          throw rpc::Error{rpc::code::kNothingToUndo, undo ? "nothing to undo" : "nothing to redo",
+                           json()};
         }
         SceneState target = from.back();
         Data data(scene.figure->model);
@@ -403,8 +406,23 @@ struct SceneService::Impl {
     if (changed) {
       notify_changed(scene, peer, req.method);
       publish(e);
+      if (!clock_only) prefill(entry);
     }
-    static_cast<void>(clock_only);
+  }
+
+  // Rebuilds the timeline's checkpoints a few frames at a time in idle moments of the strand,
+  // so that seeks after an edit are cheap again soon after it.
+  void prefill(const std::shared_ptr<SceneEntry>& entry) {
+    Scene& scene = *entry->scene;
+    if (entry->deleted || !scene.playback || scene.state.timeline.actions.empty()) return;
+    constexpr int kFramesPerTurn = 20;  // about 1 ms of solving, then other work goes first
+    try {
+      if (extend_checkpoints(*scene.playback, scene.state.timeline, kFramesPerTurn)) return;
+    } catch (const std::exception& err) {
+      spdlog::error("scene '{}': checkpoints not built: {}", scene.id, err.what());
+      return;
+    }
+    asio::post(entry->strand, [this, entry] { prefill(entry); });
   }
 
   // ---- the clock ----
@@ -448,8 +466,9 @@ struct SceneService::Impl {
     } else if (method == "clock.step") {
       io::expect_object(params, "", {"dt"});
       c.mode = ClockMode::kRunning;
-      c = step(c, io::number_at(params, "dt", "", 1.0 / scene.state.timeline.settings.frame_rate,
-                                -3600.0, 3600.0),
+      c = step(c,
+               io::number_at(params, "dt", "", 1.0 / scene.state.timeline.settings.frame_rate,
+                             -3600.0, 3600.0),
                duration);
     } else if (method == "clock.freeze") {
       io::expect_object(params, "", {});
@@ -523,8 +542,8 @@ struct SceneService::Impl {
     Subscription s;
     s.id = next_subscription++;
     s.peer = peer;
-    const double hz = io::number_at(params, "max_hz", "", config.max_frame_hz, 0.1,
-                                    config.max_frame_hz);
+    const double hz =
+        io::number_at(params, "max_hz", "", config.max_frame_hz, 0.1, config.max_frame_hz);
     s.min_interval = 1.0 / hz;
     if (const json* f = io::member(params, "fields")) {
       if (!f->is_array()) throw FieldError("fields", "expected an array of field names");
@@ -615,7 +634,8 @@ struct SceneService::Impl {
     const PostureReport& report = solve_scene(*scene.figure, next, data);
     observe(report);
     // A drag is one undo step: moves of the same constraint fold into the first.
-    const std::string what = "goal.move:" + accepted.back()->req.params.value("constraint", json()).dump();
+    const std::string what =
+        "goal.move:" + accepted.back()->req.params.value("constraint", json()).dump();
     const bool fold = scene.last_edit == what;
     try {
       commit(e, std::move(next), std::move(data), what, sync, fold);
@@ -740,14 +760,13 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
     return;
   }
   const bool known = req.method.rfind("clock.", 0) == 0 || req.method == "scene.delete" ||
-                     req.method == "scene.undo" ||
-                     req.method == "scene.redo" || req.method == "frames.subscribe" ||
-                     req.method == "frames.unsubscribe" || find_scene_method(req.method);
+                     req.method == "scene.undo" || req.method == "scene.redo" ||
+                     req.method == "frames.subscribe" || req.method == "frames.unsubscribe" ||
+                     find_scene_method(req.method);
   if (!known) {
     impl.reply_error(peer, req,
-                      rpc::Error{rpc::code::kMethodNotFound,
-                                 "unknown method '" + req.method + "'",
-                                 json{{"method", req.method}}});
+                     rpc::Error{rpc::code::kMethodNotFound, "unknown method '" + req.method + "'",
+                                json{{"method", req.method}}});
     return;
   }
   std::shared_ptr<SceneEntry> entry;
@@ -799,26 +818,26 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
 }
 
 net::Json SceneService::hello() const {
-  json methods = json::array({"scene.list", "scene.create", "scene.delete", "scene.undo",
-                              "scene.redo", "frames.subscribe", "frames.unsubscribe",
-                              "clock.get", "clock.play", "clock.pause", "clock.seek",
-                              "clock.step", "clock.freeze"});
+  json methods =
+      json::array({"scene.list", "scene.create", "scene.delete", "scene.undo", "scene.redo",
+                   "frames.subscribe", "frames.unsubscribe", "clock.get", "clock.play",
+                   "clock.pause", "clock.seek", "clock.step", "clock.freeze"});
   for (const std::string& m : scene_method_names()) methods.push_back(m);
   std::vector<std::string> scenes;
   {
     std::shared_lock lock(impl_->mutex);
     for (const auto& [id, e] : impl_->scenes) scenes.push_back(id);
   }
-  return json{{"capabilities",
-               {{"methods", methods},
-                {"frame_fields",
-                 {"root", "q", "com", "balance", "support_polygon", "solve", "segments"}}}},
-              {"scene_limits",
-               {{"max_scenes", impl_->config.max_scenes},
-                {"max_constraints", kMaxConstraints},
-                {"max_undo", kMaxUndo},
-                {"max_frame_hz", impl_->config.max_frame_hz}}},
-              {"scenes", scenes}};
+  return json{
+      {"capabilities",
+       {{"methods", methods},
+        {"frame_fields", {"root", "q", "com", "balance", "support_polygon", "solve", "segments"}}}},
+      {"scene_limits",
+       {{"max_scenes", impl_->config.max_scenes},
+        {"max_constraints", kMaxConstraints},
+        {"max_undo", kMaxUndo},
+        {"max_frame_hz", impl_->config.max_frame_hz}}},
+      {"scenes", scenes}};
 }
 
 std::size_t SceneService::scene_count() const { return impl_->scene_count(); }

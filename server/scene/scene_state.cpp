@@ -11,16 +11,17 @@
 
 namespace stance {
 
-using nlohmann::json;
 using io::join;
 using io::member;
+using nlohmann::json;
 
 Posture posture_of(const Data& data) { return Posture{data.q, data.root_site, data.X_W_root}; }
 
 void apply_posture(const Model& model, const Posture& posture, Data& data) {
   STANCE_ASSERT(posture.q.size() == model.ndofs());
   data.q = posture.q;
-  if (data.root_site != posture.root_site) set_root(model, data, posture.root_site, posture.X_W_root);
+  if (data.root_site != posture.root_site)
+    set_root(model, data, posture.root_site, posture.X_W_root);
   data.X_W_root = posture.X_W_root;
   forward_kinematics(model, data);
   center_of_mass(model, data);
@@ -137,10 +138,10 @@ json behaviors_to_json(const Behaviors& b) {
 }
 
 void patch_behaviors(const json& v, const std::string& prefix, Behaviors& out) {
-  io::expect_object(v, prefix,
-                    {"dominant_foot", "feet", "balance", "pelvis_hold", "pelvis_orientation",
-                     "torso_hold", "torso_orientation", "head_hold", "head_orientation", "bend",
-                     "weights"});
+  io::expect_object(
+      v, prefix,
+      {"dominant_foot", "feet", "balance", "pelvis_hold", "pelvis_orientation", "torso_hold",
+       "torso_orientation", "head_hold", "head_orientation", "bend", "weights"});
   Behaviors b = out;  // all or nothing
   if (const json* x = member(v, "dominant_foot")) {
     b.dominant = foot_from_json(*x, join(prefix, "dominant_foot"));
@@ -214,7 +215,8 @@ void patch_behaviors(const json& v, const std::string& prefix, Behaviors& out) {
   if (const json* bend = member(v, "bend")) {
     const std::string bp = join(prefix, "bend");
     io::expect_object(*bend, bp, {"active", "forward", "lateral", "axial", "distribution"});
-    if (const json* a = member(*bend, "active")) b.bend_active = io::boolean(*a, join(bp, "active"));
+    if (const json* a = member(*bend, "active"))
+      b.bend_active = io::boolean(*a, join(bp, "active"));
     b.bend.forward = io::number_at(*bend, "forward", bp, b.bend.forward, -2 * M_PI, 2 * M_PI);
     b.bend.lateral = io::number_at(*bend, "lateral", bp, b.bend.lateral, -2 * M_PI, 2 * M_PI);
     b.bend.axial = io::number_at(*bend, "axial", bp, b.bend.axial, -2 * M_PI, 2 * M_PI);
@@ -293,12 +295,9 @@ json constraint_to_json(const Model& model, const UserConstraint& uc) {
   if (uses_rotation(c.kind)) target["orientation"] = io::quaternion_json(c.target_rotation);
   if (uses_axis(c.kind)) target["axis"] = io::to_json(c.target_axis);
   if (c.kind == ConstraintKind::kDofValue) target["value"] = c.dof_target;
-  json out{{"id", uc.id},
-           {"kind", constraint_kind_name(c.kind)},
-           {"name", c.name},
-           {"target", target},
-           {"weight", c.weight},
-           {"length_scale", c.length_scale}};
+  json out{{"id", uc.id},        {"kind", constraint_kind_name(c.kind)},
+           {"name", c.name},     {"target", target},
+           {"weight", c.weight}, {"length_scale", c.length_scale}};
   if (uses_site(c.kind)) {
     out["site"] = model.site_names[c.site];
     out["site_point"] = io::to_json(c.site_point);
@@ -341,7 +340,8 @@ Constraint constraint_from_json(const Model& model, const json& v, const std::st
   } else if (base == nullptr) {
     throw FieldError(join(prefix, "kind"), "missing");
   }
-  if (const json* n = member(v, "name")) c.name = io::string(*n, join(prefix, "name"), kMaxNameLength);
+  if (const json* n = member(v, "name"))
+    c.name = io::string(*n, join(prefix, "name"), kMaxNameLength);
   if (uses_site(c.kind)) {
     if (const json* s = member(v, "site")) {
       const std::string name = io::string(*s, join(prefix, "site"));
@@ -378,7 +378,8 @@ Constraint constraint_from_json(const Model& model, const json& v, const std::st
     return x;
   };
   if (uses_position(c.kind)) {
-    if (const json* p = target_member("position")) c.target_position = io::vec3(*p, join(tp, "position"));
+    if (const json* p = target_member("position"))
+      c.target_position = io::vec3(*p, join(tp, "position"));
   }
   if (uses_rotation(c.kind)) {
     if (const json* r = target_member("orientation")) {

@@ -34,10 +34,10 @@ struct Posture {
 };
 
 struct SceneState {
-  std::string name;             ///< shown to users; not necessarily unique
-  HumanParameters figure;       ///< what the scene's figure is built from
-  Posture posture;              ///< the solved posture
-  Behaviors behaviors;          ///< the passive behaviours and their goals
+  std::string name;                         ///< shown to users; not necessarily unique
+  HumanParameters figure;                   ///< what the scene's figure is built from
+  Posture posture;                          ///< the solved posture
+  Behaviors behaviors;                      ///< the passive behaviours and their goals
   std::vector<UserConstraint> constraints;  ///< in the order they were added
   std::uint64_t next_constraint_id = 1;
   /// The scene's actions. Their base (the posture at t = 0) is the interactive posture and

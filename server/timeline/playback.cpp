@@ -442,9 +442,16 @@ void invalidate(Playback& pb) {
   pb.prefill.frame = kNoFrame;
 }
 
+int hold_frame(const Playback& pb) {
+  int last = 0;
+  for (const CompiledAction& c : pb.actions) last = std::max(last, c.end_frame);
+  return last + static_cast<int>(std::ceil(pb.settings.frame_rate));
+}
+
 const TimelineFrame& evaluate_frame(Playback& pb, const Timeline& timeline, int frame) {
   if (frame < 0) throw FieldError("frame", "must be >= 0");
   sync(pb, timeline);
+  frame = std::min(frame, hold_frame(pb));
   if (pb.current.frame == frame) return pb.current;
   const TimelineFrame& from = nearest_checkpoint(pb, frame);
   // Continue from the current frame when it is ahead of the checkpoint and not past the target.
@@ -464,7 +471,7 @@ const TimelineFrame& evaluate(Playback& pb, const Timeline& timeline, double t) 
 
 bool extend_checkpoints(Playback& pb, const Timeline& timeline, int max_frames) {
   sync(pb, timeline);
-  const int last = frame_at(pb.settings, timeline_duration(timeline));
+  const int last = hold_frame(pb);
   const int interval = pb.options.checkpoint_interval;
   const int needed = last / interval + 1;  // checkpoints 0 .. last / interval
   if (static_cast<int>(pb.checkpoints.size()) >= needed) return true;

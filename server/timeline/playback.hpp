@@ -7,7 +7,9 @@
 /// k / frame_rate) is one posture solve warm-started from frame k - 1, so the posture of frame k
 /// is a function of (timeline, base) only — the same, bit for bit, whether reached by playing
 /// from 0, by seeking, or after edits elsewhere were undone. The posture at a time t is that of
-/// frame_at(t) (held until the next frame). Solves are capped by iterations, not by wall time
+/// frame_at(t) (held until the next frame); from one second (frame_rate frames) after the last
+/// action's end frame on, the posture is that of that frame, so that a seek far past the end does
+/// not simulate the idle time in between. Solves are capped by iterations, not by wall time
 /// (PlaybackOptions::solver.max_seconds is raised far beyond them), so the load of the machine
 /// cannot change a result. Every `checkpoint_interval` frames the whole state (Data, Behaviors,
 /// captured starts) is kept, so a seek simulates at most that many frames from the nearest one;
@@ -140,12 +142,18 @@ struct Playback {
 /// valid until the next call on this playback.
 const TimelineFrame& evaluate(Playback& playback, const Timeline& timeline, double t);
 
-/// The same for a frame index (>= 0; FieldError("frame") otherwise).
+/// The same for a frame index (>= 0; FieldError("frame") otherwise). The returned frame's index
+/// is min(frame, hold_frame(playback)) (see the file comment).
 const TimelineFrame& evaluate_frame(Playback& playback, const Timeline& timeline, int frame);
 
+/// The frame from which the posture holds: the last action's end frame plus one second of
+/// frames (frame_rate frames after 0 for an empty timeline). Valid once the playback has seen
+/// the timeline (after an evaluate).
+int hold_frame(const Playback& playback);
+
 /// Simulates up to `max_frames` frames beyond the last checkpoint to add checkpoints up to the
-/// timeline's last frame (idle-time work, so that later seeks are cheap). Returns true when the
-/// checkpoints cover the whole timeline.
+/// hold frame (idle-time work, so that later seeks are cheap). Returns true when the checkpoints
+/// cover the whole timeline. Throws what evaluate throws for a bad timeline.
 bool extend_checkpoints(Playback& playback, const Timeline& timeline, int max_frames);
 
 /// Replaces the base posture and behaviours (checked as the constructor does); every frame is

@@ -30,8 +30,8 @@ class ServerProcess {
       ::dup2(out[1], STDOUT_FILENO);
       ::close(out[0]);
       ::close(out[1]);
-      std::vector<std::string> args = {binary, "--port", "0", "--data-dir", data_dir,
-                                       "--log-level", "warn"};
+      std::vector<std::string> args = {binary,   "--port",      "0",   "--data-dir",
+                                       data_dir, "--log-level", "warn"};
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());

@@ -600,10 +600,16 @@ export class HandleController {
         const move = request('goal.move');
         return new DragChannel({
           mode: 'notify', prepare, minIntervalMs: 16,
-          send: (position, final) => {
+          send: async (position, final) => {
             const params = {constraint: id, position};
-            if (final) return move(params);
-            return s.conn.notify('goal.move', {scene: s.sceneId, ...params});
+            if (!final) return s.conn.notify('goal.move', {scene: s.sceneId, ...params});
+            const ok = await move(params);
+            // the goal as the server now has it, until the refresh brings the list
+            if (ok) {
+              s.constraints = s.constraints.map(
+                  (c) => (c.id === id ? {...c, target: {...c.target, position}} : c));
+            }
+            return ok;
           },
         });
       }

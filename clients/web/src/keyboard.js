@@ -59,7 +59,7 @@ function shortcutTable() {
 }
 
 const kMouse = [
-  ['Drag a handle', 'Move it (hands: in the camera plane; feet, centre of mass: on the floor)'],
+  ['Drag a handle', 'Move it (hands: in the upright plane facing you; feet, centre of mass: on the floor)'],
   ['Shift+drag', 'Feet: turn; centre of mass: up/down (squat, rise); pelvis, chest: sideways'],
   ['Gizmo arrows / rings', 'Move along one axis / turn about one axis'],
   ['Click a body part', 'Select the handle that moves it'],

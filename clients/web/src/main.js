@@ -130,6 +130,18 @@ const actions = {
   redo: () => session.edit('scene.redo'),
   reset: () => session.edit('manipulate.reset'),
   frameCamera,
+  // the timeline played at 30 frames/s as BVH text (scene.export), saved as a file
+  exportBvh: async () => {
+    const r = await session.read('scene.export', {format: 'bvh'});
+    if (!r) return;
+    const url = URL.createObjectURL(new Blob([r.text], {type: 'text/plain'}));
+    const a = document.createElement('a');
+    a.href = url;
+    a.download = `stance-${session.sceneId}.bvh`;
+    a.click();
+    setTimeout(() => URL.revokeObjectURL(url), 1000);
+    toast(`Exported ${r.frames} frames at ${r.fps} fps (${r.from}–${r.to} s)`, {level: 'info'});
+  },
   setXray: (on) => {
     figureView.setXray(on);
     requestRender();
@@ -186,7 +198,7 @@ function updateHandleList() {
 function hintFor(h) {
   switch (h.kind) {
     case 'reach':
-      return `${h.label}: drag the ball (camera plane) or an arrow of the gizmo; Backspace releases it`;
+      return `${h.label}: drag the ball (upright plane facing you) or a gizmo arrow; Backspace releases it`;
     case 'foot':
       return `${h.label}: drag on the floor; Shift+drag turns it; W/E: gizmo move/turn`;
     case 'com':

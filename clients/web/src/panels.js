@@ -96,6 +96,7 @@ export class BehaviorPanel {
     scene.add(actions, 'redo').name('Redo  [Ctrl+Shift+Z]');
     scene.add(actions, 'reset').name('Reset pose');
     scene.add(actions, 'frameCamera').name('Frame figure  [F]');
+    scene.add(actions, 'exportBvh').name('Export timeline as BVH');
     this._add(scene.add(m, 'xray').name('X-ray body  [X]')).onChange((v) => actions.setXray(v));
     this._add(scene.add(m, 'show_com').name('Show centre of mass'))
         .onChange((v) => actions.setShowCom(v));

@@ -5,7 +5,7 @@
 // constraints when another client edits the scene (scene.changed). Edits go through edit(), which
 // reports errors to the onError callback and refreshes the state the edit may have changed.
 
-export const kFrameFields = ['root', 'com', 'balance', 'support_polygon', 'solve', 'segments'];
+export const kFrameFields = ['root', 'q', 'com', 'balance', 'support_polygon', 'solve', 'segments'];
 export const kFrameHz = 60;
 
 export class SceneSession {
@@ -164,11 +164,6 @@ export class SceneSession {
       this.onError(e);
       return null;
     }
-  }
-
-  /// The world pose of segment `index` in the last frame as [px, py, pz, qx, qy, qz, qw].
-  segmentPose(index) {
-    return this.frame && this.frame.segments ? this.frame.segments[index] : null;
   }
 
   /// The user constraint on `site` (a position or pose goal), or null.

@@ -79,9 +79,10 @@ export class TimelineEditor {
     this.rateSelect.value = '1';
     this.rateSelect.addEventListener('change', () => this.setRate(Number(this.rateSelect.value)));
     this.modeText = el('span', {class: 'tl-mode', text: 'posing'});
-    this.addButton = el('button', {class: 'tl-add', title: 'New action from the last manipulation  [K]',
+    this.addButton = el('button', {class: 'tl-add', title: 'New action from the last manipulation, at the playhead (or after the last action)  [K]',
                                    text: '+ Action', onclick: () => this.createFromManipulation()});
-    this.macroSelect = el('select', {class: 'tl-macro', title: 'Add a macro at the playhead'});
+    this.macroSelect = el('select', {class: 'tl-macro',
+                                     title: 'Add a macro at the playhead (or after the last action)'});
     for (const [value, text] of [['', 'Macros…'], ['shift_left', 'Shift weight onto left foot'],
                                  ['shift_right', 'Shift weight onto right foot'],
                                  ['step_left', 'Step forward with left foot'],
@@ -279,7 +280,14 @@ export class TimelineEditor {
 
   // ---- actions ----
 
-  /// Creates an action from the last manipulation, starting at the playhead, 1 s long.
+  /// Where a new action starts: the playhead while the timeline runs (the user put it there),
+  /// else the end of the sequence (pose, add, pose, add... appends one after the other).
+  get insertTime() {
+    const t = this.running ? this.time : this.duration;
+    return Math.round(t * 100) / 100;
+  }
+
+  /// Creates an action from the last manipulation, 1 s long, at insertTime.
   async createFromManipulation() {
     const m = this.handles.lastManipulation;
     if (!m) {
@@ -287,7 +295,7 @@ export class TimelineEditor {
                  'as its target.', {level: 'info'});
       return null;
     }
-    const start = Math.round(this.time * 100) / 100;
+    const start = this.insertTime;
     const action = {kind: m.kind, label: m.label, start, end: start + 1,
                     target: m.target, weight: {kind: 'constant', scale: 1},
                     profile: {kind: 'ease_in_out'}};
@@ -313,7 +321,7 @@ export class TimelineEditor {
   }
 
   async macro(which) {
-    const start = Math.round(this.time * 100) / 100;
+    const start = this.insertTime;
     const [name, ...rest] = which.split('_');
     let method;
     let params;

@@ -357,6 +357,12 @@ async function main() {
       const d = dist3(before[s].position, after[s].position);
       check(d < 0.003, `${s} did not move`, `${(d * 1000).toFixed(2)} mm`);
     }
+    const colour = await page.evaluate(() => ({
+      inside: window.stance.session.frame.balance.inside,
+      com: window.stance.balanceView.comMaterial.color.getHexString(),
+      polygon: window.stance.balanceView.polygonLine.material.color.getHexString()}));
+    check(colour.inside && colour.com === '3fbf6f' && colour.polygon === '3fbf6f',
+          'balanced figure: centre of mass and support polygon drawn green', JSON.stringify(colour));
     const camAfter = await page.evaluate(() => window.stance.cameraPose());
     check(dist3(camBefore.position, camAfter.position) < 1e-6, 'camera did not orbit during the drag');
 
@@ -364,7 +370,7 @@ async function main() {
     const toastsBefore = await page.evaluate(() => window.stance.toasts());
     await page.evaluate(() => window.stance.session.edit('manipulate.move_com', {position: [0, 'up', 0]}));
     await waitFor('an error toast', () => page.evaluate((n) => window.stance.toasts() > n, toastsBefore), 5000);
-    const toastText = await page.textContent('#toasts .toast:last-child');
+    const toastText = await page.innerText('#toasts .toast:last-child');
     check(/position\[1\]/.test(toastText) && /expected a number/i.test(toastText),
           'error toast shows the server message and field', toastText.replace(/\s+/g, ' ').trim());
 

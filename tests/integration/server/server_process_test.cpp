@@ -102,10 +102,13 @@ TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
       R"({"jsonrpc":"2.0","id":2,"method":"manipulate.bend_torso","params":{"scene":"default","forward":NaN}})"));
   EXPECT_EQ((*a.client.receive_json())["error"]["code"], -32700);
   EXPECT_EQ(a.error("manipulate.bend_torso", {{"scene", "default"}, {"forward", "far"}}), -32602);
-  EXPECT_EQ(a.error("manipulate.raise_heel", {{"scene", "default"}, {"foot", "left"}, {"angle", 3}}),
-            -32602);
-  EXPECT_EQ(a.error("constraint.add", {{"scene", "default"}, {"kind", "position"},
-                                       {"site", "third_hand"}, {"target", {{"position", {0, 1, 0}}}}}),
+  EXPECT_EQ(
+      a.error("manipulate.raise_heel", {{"scene", "default"}, {"foot", "left"}, {"angle", 3}}),
+      -32602);
+  EXPECT_EQ(a.error("constraint.add", {{"scene", "default"},
+                                       {"kind", "position"},
+                                       {"site", "third_hand"},
+                                       {"target", {{"position", {0, 1, 0}}}}}),
             -32004);
   EXPECT_EQ(a.error("pose.get", {{"scene", "default"}, {"sites", Json::array({"x"})}}), -32004);
   Json many = Json::array();
@@ -126,9 +129,11 @@ TEST_F(ServerProcessTest, AnEditByOneClientReachesTheOthers) {
   Connected a(server), b(server);
   b.result("frames.subscribe", {{"scene", "default"}, {"max_hz", 60}});
   ASSERT_TRUE(b.notification("frame"));
-  const Json hand = a.result("pose.get", {{"scene", "default"}, {"sites", {"right_palm"}}})
-                        ["sites"]["right_palm"]["position"];
-  const Json added = a.result("constraint.add", {{"scene", "default"}, {"kind", "position"},
+  const Json hand = a.result(
+      "pose.get",
+      {{"scene", "default"}, {"sites", {"right_palm"}}})["sites"]["right_palm"]["position"];
+  const Json added = a.result("constraint.add", {{"scene", "default"},
+                                                 {"kind", "position"},
                                                  {"site", "right_palm"},
                                                  {"target", {{"position", hand}}}});
   const auto changed = b.notification("scene.changed");
@@ -137,11 +142,15 @@ TEST_F(ServerProcessTest, AnEditByOneClientReachesTheOthers) {
   // A drag of goal.move notifications: b sees frames with the hand following.
   const double x = hand[0], y = hand[1], z = hand[2];
   for (int i = 1; i <= 20; ++i) {
-    a.client.send_json({{"jsonrpc", "2.0"}, {"method", "goal.move"},
-                        {"params", {{"scene", "default"}, {"constraint", added["constraint"]["id"]},
-                                    {"position", {x, y + 0.01 * i, z + 0.01 * i}}}}});
+    a.client.send_json({{"jsonrpc", "2.0"},
+                        {"method", "goal.move"},
+                        {"params",
+                         {{"scene", "default"},
+                          {"constraint", added["constraint"]["id"]},
+                          {"position", {x, y + 0.01 * i, z + 0.01 * i}}}}});
   }
-  const Json done = a.result("goal.move", {{"scene", "default"}, {"constraint", added["constraint"]["id"]},
+  const Json done = a.result("goal.move", {{"scene", "default"},
+                                           {"constraint", added["constraint"]["id"]},
                                            {"position", {x, y + 0.2, z + 0.2}}});
   const Json seen = b.result("pose.get", {{"scene", "default"}, {"sites", {"right_palm"}}});
   EXPECT_GE(seen["rev"].get<int>(), done["rev"].get<int>());

@@ -18,7 +18,7 @@ TEST(DragPath, StartsAtTheHandAndStaysOnTheCircle) {
     const double dy = p[1] - path.start[1], dz = p[2] - (path.start[2] + path.radius);
     EXPECT_NEAR(std::hypot(dy, dz), path.radius, 1e-12);
     EXPECT_NEAR(p[0], path.start[0], 1e-6);  // the tag: nanometres
-    EXPECT_GE(p[2], path.start[2] - 1e-12);   // never behind the start
+    EXPECT_GE(p[2], path.start[2] - 1e-12);  // never behind the start
   }
   // One revolution per period.
   const Vec3 back = path.position(static_cast<std::uint64_t>(path.rate * path.period));

@@ -18,7 +18,8 @@ std::string server_frame(const std::string& scene, std::uint64_t seq, std::uint6
       {"root", {{"position", {0.0, 0.97, 0.0}}, {"orientation", {0.0, 0.0, 0.0, 1.0}}}},
       {"q", std::vector<double>(88, 0.01)},
       {"com", {0.0, 0.98, 0.01}},
-      {"balance", {{"point", {0.0, 0.0, 0.02}}, {"inside", true}, {"margin", 0.05}, {"error", 0.0}}},
+      {"balance",
+       {{"point", {0.0, 0.0, 0.02}}, {"inside", true}, {"margin", 0.05}, {"error", 0.0}}},
       {"support_polygon", {{0.1, 0.0, 0.1}, {-0.1, 0.0, 0.1}, {0.0, 0.0, -0.1}}},
       {"solve",
        {{"status", "converged"},
@@ -56,8 +57,8 @@ TEST(FrameScan, RejectsOtherMessagesAndIncompleteFrames) {
   EXPECT_FALSE(scan_frame(R"({"jsonrpc":"2.0","id":3,"result":{"rev":4}})"));
   EXPECT_FALSE(scan_frame(R"({"jsonrpc":"2.0","method":"scene.changed","params":{"rev":4}})"));
   EXPECT_FALSE(scan_frame(R"({"jsonrpc":"2.0","method":"frame","params":{"subscription":1}})"));
-  EXPECT_FALSE(
-      scan_frame(R"({"jsonrpc":"2.0","method":"frame","params":{"subscription":1,"seq":2,"rev":"x"}})"));
+  EXPECT_FALSE(scan_frame(
+      R"({"jsonrpc":"2.0","method":"frame","params":{"subscription":1,"seq":2,"rev":"x"}})"));
 }
 
 TEST(FrameScan, AFrameWithoutSolveHasNoMicros) {
@@ -66,6 +67,24 @@ TEST(FrameScan, AFrameWithoutSolveHasNoMicros) {
   ASSERT_TRUE(f.has_value());
   EXPECT_EQ(f->rev, 9u);
   EXPECT_TRUE(std::isnan(f->solve_micros));
+}
+
+}  // namespace
+}  // namespace stance::load
+
+namespace stance::load {
+namespace {
+
+TEST(NotificationMethod, NamesNotificationsAndNotResponses) {
+  EXPECT_EQ(notification_method(R"({"jsonrpc":"2.0","method":"scene.changed","params":{}})"),
+            "scene.changed");
+  EXPECT_EQ(notification_method(R"({"jsonrpc":"2.0","method":"server.warning","params":{}})"),
+            "server.warning");
+  EXPECT_EQ(notification_method(R"({"id":3,"jsonrpc":"2.0","result":{"method":"x"}})"), "");
+  EXPECT_EQ(notification_method(R"({"error":{"code":-32600},"id":null,"jsonrpc":"2.0"})"), "");
+  EXPECT_EQ(notification_method(R"({"jsonrpc":"2.0","method":"unterminated)"), "");
+  EXPECT_TRUE(is_frame(R"({"jsonrpc":"2.0","method":"frame","params":{}})"));
+  EXPECT_FALSE(is_frame(R"({"jsonrpc":"2.0","method":"frames","params":{}})"));
 }
 
 }  // namespace

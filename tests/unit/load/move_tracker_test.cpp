@@ -1,6 +1,5 @@
 #include "move_tracker.hpp"
 
-#include <cstdio>
 #include <deque>
 #include <map>
 #include <random>
@@ -171,8 +170,8 @@ struct Simulation {
         }
         queue.clear();
         for (int e = 0; e < editors; ++e) {
-          const int at = std::max(tick + delay(rng),
-                                  inflight[e].empty() ? 0 : inflight[e].back().first);
+          const int at =
+              std::max(tick + delay(rng), inflight[e].empty() ? 0 : inflight[e].back().first);
           // Latest-only: an unsent older frame may be replaced by this one.
           if (!inflight[e].empty() && drop(rng)) inflight[e].pop_back();
           inflight[e].push_back({at, rev});
@@ -240,8 +239,6 @@ TEST(MoveTracker, SimulatedProbingWhenAskedKeepsMostMatchesExact) {
       EXPECT_EQ(r.early, 0u);
       EXPECT_EQ(r.violations, 0u);
       EXPECT_EQ(r.matched, r.moves);
-      std::printf("seed %d editors %d: %d of %d exact\n", static_cast<int>(seed), editors,
-                  static_cast<int>(r.exact), static_cast<int>(r.moves));
       EXPECT_GT(r.exact, r.moves * 8 / 10) << "seed " << seed << ", " << editors << " editors";
     }
   }

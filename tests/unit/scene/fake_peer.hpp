@@ -18,9 +18,7 @@ class FakePeer final : public net::Peer {
   explicit FakePeer(std::uint64_t id) : id_(id) {}
   std::uint64_t id() const override { return id_; }
   void send(std::string text) override { push(std::move(text)); }
-  void send_frame(std::uint64_t, std::shared_ptr<const std::string> text) override {
-    push(*text);
-  }
+  void send_frame(std::uint64_t, std::shared_ptr<const std::string> text) override { push(*text); }
   bool is_open() const override { return open_; }
   void close() { open_ = false; }
 

@@ -17,8 +17,8 @@ using testing::FakePeer;
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("stance-scene-test-" + name + "-" +
-                                                    std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("stance-scene-test-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -54,8 +54,8 @@ struct Client {
 
 double dist(const json& a, const json& b) {
   double s = 0;
-  for (int i = 0; i < 3; ++i) s += (a[i].get<double>() - b[i].get<double>()) *
-                                   (a[i].get<double>() - b[i].get<double>());
+  for (int i = 0; i < 3; ++i)
+    s += (a[i].get<double>() - b[i].get<double>()) * (a[i].get<double>() - b[i].get<double>());
   return std::sqrt(s);
 }
 
@@ -119,18 +119,20 @@ TEST_F(SceneServiceTest, GoalMovesAreCoalescedAndTheFrameShowsTheLatest) {
   const json sub = c.result("frames.subscribe", {{"scene", "default"}});
   ASSERT_FALSE(c.peer->notification("frame").is_null());  // the current frame at once
   const json hand = c.site("right_palm");
-  const std::uint64_t id = c.result("constraint.add", {{"scene", "default"},
-                                                       {"kind", "position"},
-                                                       {"site", "right_palm"},
-                                                       {"target", {{"position", hand}}}})
-                               ["constraint"]["id"];
+  const std::uint64_t id =
+      c.result("constraint.add", {{"scene", "default"},
+                                  {"kind", "position"},
+                                  {"site", "right_palm"},
+                                  {"target", {{"position", hand}}}})["constraint"]["id"];
   json goal = hand;
   for (int i = 1; i <= 30; ++i) {
-    goal = {hand[0].get<double>(), hand[1].get<double>() + 0.01 * i, hand[2].get<double>() + 0.005 * i};
+    goal = {hand[0].get<double>(), hand[1].get<double>() + 0.01 * i,
+            hand[2].get<double>() + 0.005 * i};
     c.notify("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
   }
   // A request after the notifications: answered once the moves before it are solved.
-  const json last = c.call("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
+  const json last =
+      c.call("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
   ASSERT_TRUE(last.contains("result")) << last.dump();
   EXPECT_LT(dist(c.site("right_palm"), goal), 2e-3);
   // Fewer solves than moves: revisions count solves.
@@ -176,6 +178,21 @@ TEST_F(SceneServiceTest, EveryManipulationAnswersWithASolvedFrame) {
   EXPECT_EQ(c.result("behavior.get", s)["dominant_foot"], "right");
 }
 
+TEST_F(SceneServiceTest, MoveComToAPositionIsAbsolute) {
+  Client c(*service, 1);
+  const json s = {{"scene", "default"}};
+  c.result("manipulate.move_com", {{"scene", "default"}, {"delta", {0.03, 0.0, 0.02}}});
+  const json com = c.result("pose.get", s)["com"];
+  // Wherever the balance point is now, a position puts the centre of mass there.
+  const json goal = {-0.02, com[1], -0.01};
+  const json r = c.result("manipulate.move_com", {{"scene", "default"}, {"position", goal}});
+  EXPECT_NEAR(r["frame"]["com"][0].get<double>(), -0.02, 2e-3);
+  EXPECT_NEAR(r["frame"]["com"][2].get<double>(), -0.01, 2e-3);
+  EXPECT_NEAR(r["frame"]["com"][1].get<double>(), com[1].get<double>(), 5e-3);
+  const json low = c.call("manipulate.move_com", {{"scene", "default"}, {"position", {0, 0, 0}}});
+  EXPECT_EQ(low["error"]["data"]["field"], "position");
+}
+
 TEST_F(SceneServiceTest, BadRequestsGetTheirCodeAndChangeNothing) {
   Client c(*service, 1);
   const json before = c.result("scene.get", {{"scene", "default"}});
@@ -184,11 +201,15 @@ TEST_F(SceneServiceTest, BadRequestsGetTheirCodeAndChangeNothing) {
   json r = c.call("scene.get");
   EXPECT_EQ(error_code(r), rpc::code::kInvalidParams);
   EXPECT_EQ(r["error"]["data"]["field"], "scene");
-  r = c.call("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "tail"},
+  r = c.call("constraint.add", {{"scene", "default"},
+                                {"kind", "position"},
+                                {"site", "tail"},
                                 {"target", {{"position", {0, 1, 0}}}}});
   EXPECT_EQ(error_code(r), rpc::code::kUnknownSite);
   EXPECT_EQ(r["error"]["data"]["field"], "site");
-  r = c.call("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "right_palm"},
+  r = c.call("constraint.add", {{"scene", "default"},
+                                {"kind", "position"},
+                                {"site", "right_palm"},
                                 {"target", {{"position", {0, "high", 0}}}}});
   EXPECT_EQ(error_code(r), rpc::code::kInvalidParams);
   EXPECT_EQ(r["error"]["data"]["field"], "target.position[1]");
@@ -201,11 +222,11 @@ TEST_F(SceneServiceTest, BadRequestsGetTheirCodeAndChangeNothing) {
   EXPECT_EQ(error_code(c.call("manipulate.reset", {{"scene", "default"}, {"rev", 7}})),
             rpc::code::kStaleRevision);
   EXPECT_EQ(error_code(c.call("scene.undo", {{"scene", "default"}})), rpc::code::kNothingToUndo);
-  EXPECT_EQ(error_code(c.call("behavior.set", {{"scene", "default"},
-                                               {"balance", {{"mode", "sideways"}}}})),
+  EXPECT_EQ(error_code(c.call("behavior.set",
+                              {{"scene", "default"}, {"balance", {{"mode", "sideways"}}}})),
             rpc::code::kInvalidParams);
-  EXPECT_EQ(error_code(c.call("pose.set", {{"scene", "default"},
-                                           {"dofs", {{"knee_left.flexion", 9.0}}}})),
+  EXPECT_EQ(error_code(
+                c.call("pose.set", {{"scene", "default"}, {"dofs", {{"knee_left.flexion", 9.0}}}})),
             rpc::code::kInvalidParams);
   const json after = c.result("scene.get", {{"scene", "default"}});
   EXPECT_EQ(after["rev"], before["rev"]);
@@ -228,8 +249,8 @@ TEST_F(SceneServiceTest, UndoAndRedoRestoreEachState) {
 
 TEST_F(SceneServiceTest, OtherClientsHearOfEditsAndGetFrames) {
   Client a(*service, 1), b(*service, 2);
-  const json sub = b.result("frames.subscribe", {{"scene", "default"}, {"max_hz", 30},
-                                                 {"fields", {"q", "com"}}});
+  const json sub = b.result("frames.subscribe",
+                            {{"scene", "default"}, {"max_hz", 30}, {"fields", {"q", "com"}}});
   ASSERT_FALSE(b.peer->notification("frame").is_null());
   a.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.3}});
   const json changed = b.peer->notification("scene.changed");
@@ -265,8 +286,9 @@ TEST_F(SceneServiceTest, FramesRespectMaxHz) {
 
 TEST_F(SceneServiceTest, ScenesAreCreatedWithTheirOwnFigureAndDeleted) {
   Client c(*service, 1);
-  const json created = c.result("scene.create", {{"name", "small"},
-                                                 {"figure", {{"stature", 1.62}, {"mass", 58}, {"sex", "female"}}}});
+  const json created = c.result(
+      "scene.create",
+      {{"name", "small"}, {"figure", {{"stature", 1.62}, {"mass", 58}, {"sex", "female"}}}});
   const std::string id = created["scene"];
   EXPECT_NEAR(c.result("figure.describe", {{"scene", id}})["total_mass"].get<double>(), 58.0, 1e-9);
   const json bad = c.call("scene.create", {{"figure", {{"stature", 7}}}});
@@ -282,7 +304,9 @@ TEST_F(SceneServiceTest, EveryAcknowledgedEditSurvivesARestartExactly) {
   {
     Client c(*service, 1);
     c.result("manipulate.bend_torso", {{"scene", "default"}, {"forward", 0.4}});
-    c.result("constraint.add", {{"scene", "default"}, {"kind", "position"}, {"site", "left_palm"},
+    c.result("constraint.add", {{"scene", "default"},
+                                {"kind", "position"},
+                                {"site", "left_palm"},
                                 {"target", {{"position", {0.3, 1.2, 0.3}}}}});
     c.result("scene.create", {{"name", "second"}});
     before = c.result("scene.get", {{"scene", "default"}});
@@ -393,8 +417,10 @@ TEST_F(SceneServiceTest, AnActionPlaysOnTheClockAndSeeksDeterministically) {
   EXPECT_EQ(c.result("action.update", with({{"action", id}, {"end", 1.0}}))["duration"], 1.0);
   EXPECT_EQ(error_code(c.call("action.update", with({{"action", 77}, {"end", 1.0}}))),
             rpc::code::kUnknownAction);
-  const json bad = c.call("action.create", with({{"kind", "reach"}, {"site", "right_palm"},
-                                                 {"start", 1.0}, {"end", 0.5},
+  const json bad = c.call("action.create", with({{"kind", "reach"},
+                                                 {"site", "right_palm"},
+                                                 {"start", 1.0},
+                                                 {"end", 0.5},
                                                  {"target", {{"position", target}}}}));
   EXPECT_EQ(error_code(bad), rpc::code::kInvalidParams);
   c.result("action.delete", with({{"action", id}}));
@@ -405,26 +431,31 @@ TEST_F(SceneServiceTest, AnActionPlaysOnTheClockAndSeeksDeterministically) {
 
 TEST_F(SceneServiceTest, MacrosMakeEditableActionsAndTheSceneExportsBvh) {
   Client c(*service, 1);
-  const json step = c.result("macro.step", {{"scene", "default"}, {"foot", "right"},
-                                            {"direction", "front"}, {"distance", 0.3},
-                                            {"start", 0.0}, {"duration", 2.0}});
+  const json step = c.result("macro.step", {{"scene", "default"},
+                                            {"foot", "right"},
+                                            {"direction", "front"},
+                                            {"distance", 0.3},
+                                            {"start", 0.0},
+                                            {"duration", 2.0}});
   EXPECT_EQ(step["actions"].size(), 5u);
   EXPECT_NEAR(step["duration"].get<double>(), 2.0, 1e-9);
-  const json turn = c.result("macro.turn", {{"scene", "default"}, {"angle", 0.5}, {"start", 2.0},
-                                            {"duration", 2.0}});
+  const json turn = c.result(
+      "macro.turn", {{"scene", "default"}, {"angle", 0.5}, {"start", 2.0}, {"duration", 2.0}});
   EXPECT_GE(turn["actions"].size(), 5u);
-  const json shift = c.result("macro.shift_weight", {{"scene", "default"}, {"foot", "left"},
-                                                     {"start", 4.0}, {"duration", 1.0}});
+  const json shift =
+      c.result("macro.shift_weight",
+               {{"scene", "default"}, {"foot", "left"}, {"start", 4.0}, {"duration", 1.0}});
   EXPECT_EQ(shift["actions"].size(), 1u);
-  EXPECT_EQ(error_code(c.call("macro.step", {{"scene", "default"}, {"foot", "right"},
-                                             {"direction", "up"}})),
+  EXPECT_EQ(error_code(c.call("macro.step",
+                              {{"scene", "default"}, {"foot", "right"}, {"direction", "up"}})),
             rpc::code::kInvalidParams);
   // After the step the right foot is 0.3 m further forward.
   const json before = c.site("right_ball");
   c.result("clock.seek", {{"scene", "default"}, {"t", 2.0}});
   EXPECT_NEAR(c.site("right_ball")[2].get<double>() - before[2].get<double>(), 0.3, 0.01);
-  const json bvh = c.result("scene.export", {{"scene", "default"}, {"format", "bvh"},
-                                             {"fps", 10}, {"from", 0}, {"to", 2}});
+  const json bvh =
+      c.result("scene.export",
+               {{"scene", "default"}, {"format", "bvh"}, {"fps", 10}, {"from", 0}, {"to", 2}});
   EXPECT_EQ(bvh["frames"], 21);
   const std::string text = bvh["text"];
   EXPECT_EQ(text.rfind("HIERARCHY", 0), 0u);

@@ -21,9 +21,11 @@ TEST(SceneState, JsonRoundTripsExactly) {
   c.id = 4;
   c.constraint = constraint_from_json(
       figure->model,
-      json{{"kind", "pose"}, {"site", "right_palm"},
+      json{{"kind", "pose"},
+           {"site", "right_palm"},
            {"target", {{"position", {0.1, 1.0, 0.4}}, {"orientation", {0, 0, 0.6, 0.8}}}},
-           {"weight", 3.0}, {"dofs", {"shoulder_right", "elbow_right.flexion"}}},
+           {"weight", 3.0},
+           {"dofs", {"shoulder_right", "elbow_right.flexion"}}},
       "");
   s.constraints.push_back(c);
   s.next_constraint_id = 5;
@@ -49,20 +51,26 @@ TEST(SceneState, ConstraintErrorsNameTheField) {
   EXPECT_EQ(field_of({{"site", "right_palm"}}), "kind");
   EXPECT_EQ(field_of({{"kind", "teleport"}}), "kind");
   EXPECT_EQ(field_of({{"kind", "position"}, {"site", "right_palm"}}), "target.position");
-  EXPECT_EQ(field_of({{"kind", "position"}, {"site", "right_palm"},
-                      {"target", {{"position", {0, 1}}}}}),
-            "target.position");
-  EXPECT_EQ(field_of({{"kind", "orientation"}, {"site", "right_palm"},
+  EXPECT_EQ(
+      field_of({{"kind", "position"}, {"site", "right_palm"}, {"target", {{"position", {0, 1}}}}}),
+      "target.position");
+  EXPECT_EQ(field_of({{"kind", "orientation"},
+                      {"site", "right_palm"},
                       {"target", {{"orientation", {0, 0, 0, 1.5}}}}}),
             "target.orientation");
-  EXPECT_EQ(field_of({{"kind", "position"}, {"site", "right_palm"}, {"weight", -1},
+  EXPECT_EQ(field_of({{"kind", "position"},
+                      {"site", "right_palm"},
+                      {"weight", -1},
                       {"target", {{"position", {0, 1, 0}}}}}),
             "weight");
-  EXPECT_EQ(field_of({{"kind", "position"}, {"site", "right_palm"}, {"dofs", {"tail"}},
+  EXPECT_EQ(field_of({{"kind", "position"},
+                      {"site", "right_palm"},
+                      {"dofs", {"tail"}},
                       {"target", {{"position", {0, 1, 0}}}}}),
             "dofs[0]");
-  EXPECT_EQ(field_of({{"kind", "dof_value"}, {"dof", "knee_left.flexion"}, {"target", {{"value", 1}}}}),
-            "no error");
+  EXPECT_EQ(
+      field_of({{"kind", "dof_value"}, {"dof", "knee_left.flexion"}, {"target", {{"value", 1}}}}),
+      "no error");
 }
 
 TEST(SceneState, ABehaviourPatchIsAllOrNothing) {
@@ -71,8 +79,8 @@ TEST(SceneState, ABehaviourPatchIsAllOrNothing) {
   EXPECT_THROW(patch_behaviors(json{{"torso_hold", true}, {"balance", {{"weight", 2}}}}, "", b),
                FieldError);
   EXPECT_EQ(behaviors_to_json(b), before);
-  patch_behaviors(json{{"torso_hold", true}, {"balance", {{"mode", "float"}, {"weight", 0.2}}}},
-                  "", b);
+  patch_behaviors(json{{"torso_hold", true}, {"balance", {{"mode", "float"}, {"weight", 0.2}}}}, "",
+                  b);
   EXPECT_TRUE(b.torso_hold);
   EXPECT_EQ(b.balance.mode, BalanceMode::kFloat);
   EXPECT_DOUBLE_EQ(b.balance.weight, 0.2);

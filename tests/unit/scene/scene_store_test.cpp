@@ -55,7 +55,8 @@ TEST_F(StoreTest, OlderJournalLinesBehindASnapshotDoNotWin) {
   }
   {
     std::ofstream snap(dir / "snapshot.json");
-    snap << R"({"rev":5})" << "\n";
+    snap << R"({"rev":5})"
+         << "\n";
   }
   EXPECT_EQ((*SceneStore::load(dir))["rev"], 5);
 }

@@ -373,6 +373,12 @@ TEST_F(PlaybackTest, SeekingAndLoopingGiveThePostureOfTheTime) {
   }
   // Holding between frames: any time within a frame gives that frame.
   EXPECT_EQ(evaluate(pb, tl, 1.0 + 0.5 / 60).frame, 60);
+  // Far past the end the posture is that of one second after the last action's end (2.9 s).
+  const long before = pb.frames_simulated;
+  const TimelineFrame& late = evaluate(pb, tl, 3600.0);
+  EXPECT_EQ(late.frame, 174 + 60);
+  EXPECT_LE(pb.frames_simulated - before, 174 + 60);
+  EXPECT_LE(q_distance(late, evaluate(reference, tl, 3.9)), 1e-9);
 }
 
 TEST_F(PlaybackTest, DeletingAnActionDuringPlaybackPlaysOnAsIfItNeverWas) {
@@ -428,8 +434,8 @@ TEST_F(PlaybackTest, PrefilledCheckpointsMakeSeeksShort) {
   Playback pb(model_, rest_, base_);
   int calls = 0;
   while (!extend_checkpoints(pb, tl, 40)) ++calls;
-  EXPECT_GE(calls, 3);  // 174 frames, 40 per call
-  EXPECT_EQ(pb.checkpoints.size(), 174u / 10 + 1);
+  EXPECT_GE(calls, 5);  // to frame 234 (hold_frame: 174 + 60), 40 per call
+  EXPECT_EQ(pb.checkpoints.size(), 234u / 10 + 1);
   const long before = pb.frames_simulated;
   evaluate_frame(pb, tl, 170);
   EXPECT_LE(pb.frames_simulated - before, 9);
