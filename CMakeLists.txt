@@ -35,8 +35,11 @@ if(STANCE_WERROR)
   target_compile_options(stance_build_flags INTERFACE -Werror)
 endif()
 if(STANCE_SANITIZE)
+  # The sanitizers' instrumentation makes GCC 12 report maybe-uninitialized false positives
+  # inside Boost.Beast's HTTP parser; the Release build keeps the warning.
   target_compile_options(stance_build_flags INTERFACE -fsanitize=address,undefined
-                         -fno-omit-frame-pointer -fno-sanitize-recover=all)
+                         -fno-omit-frame-pointer -fno-sanitize-recover=all
+                         -Wno-maybe-uninitialized)
   target_link_options(stance_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 if(STANCE_NATIVE)

@@ -24,9 +24,3 @@ target_link_libraries(stance_net
   PUBLIC stance_net_api Boost::headers Threads::Threads
   PRIVATE spdlog::spdlog)
 target_compile_definitions(stance_net PRIVATE STANCE_VERSION="${PROJECT_VERSION}")
-if(STANCE_SANITIZE)
-  # GCC 12 under -fsanitize reports -Wmaybe-uninitialized inside Beast's HTTP parser (a
-  # boost::optional in basic_parser.hpp), a false positive in Boost's code inlined into ours.
-  # PUBLIC: the test client includes the same parser.
-  target_compile_options(stance_net PUBLIC -Wno-maybe-uninitialized)
-endif()

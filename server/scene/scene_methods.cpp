@@ -471,7 +471,7 @@ json export_scene(const Scene& scene, const json& params) {
   const double to = io::number_at(params, "to", "", std::max(from, duration), 0.0, 3600.0);
   if (to < from) throw FieldError("to", "must not be before from");
   const double frames_wanted = std::floor((to - from) * options.fps + 1e-9) + 1.0;
-  constexpr double kMaxFrames = 100000;
+  constexpr int kMaxFrames = 100000;
   if (frames_wanted > kMaxFrames) {
     throw rpc::Error{rpc::code::kLimitExceeded, "an export holds at most 100000 frames",
                      json{{"field", "to"}, {"limit", kMaxFrames}}};

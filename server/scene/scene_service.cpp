@@ -31,9 +31,11 @@ namespace {
 // The error a failed request is answered with.
 rpc::Error to_rpc_error(const FieldError& e) {
   const std::string& problem = e.problem();
-  const bool unknown_name = problem.rfind("unknown site", 0) == 0 ||
-                            problem.rfind("unknown DOF", 0) == 0 ||
-                            problem.rfind("unknown joint", 0) == 0;
+  bool unknown_name = false;
+  for (const char* prefix :
+       {"unknown site", "unknown DOF", "unknown dof", "unknown joint", "unknown segment"}) {
+    unknown_name = unknown_name || problem.rfind(prefix, 0) == 0;
+  }
   rpc::Error err = rpc::invalid_params(e.field(), problem);
   if (unknown_name) err.code = rpc::code::kUnknownSite;
   return err;
@@ -53,7 +55,7 @@ std::string scene_param(const json& params) {
 }  // namespace
 
 // One scene with its strand and timers; every member is touched only on `strand`.
-struct SceneEntry {
+struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
   SceneEntry(asio::thread_pool& pool, std::unique_ptr<Scene> s)
       : scene(std::move(s)),
         strand(asio::make_strand(pool)),
@@ -237,10 +239,10 @@ struct SceneService::Impl {
     if (e.journal_timer_armed) return;
     e.journal_timer_armed = true;
     e.journal_timer.expires_after(std::chrono::milliseconds(50));
-    e.journal_timer.async_wait([this, &e, keep = e.scene.get()](const boost::system::error_code&) {
-      static_cast<void>(keep);
-      e.journal_timer_armed = false;
-      journal_now(e);
+    // The handler keeps the entry alive: a deleted scene's cancelled timer still runs it.
+    e.journal_timer.async_wait([self = e.shared_from_this()](const boost::system::error_code&) {
+      self->journal_timer_armed = false;
+      journal_now(*self);
     });
   }
 
@@ -326,10 +328,11 @@ struct SceneService::Impl {
     if (earliest != SteadyClock::time_point::max() && !e.frame_timer_armed) {
       e.frame_timer_armed = true;
       e.frame_timer.expires_at(earliest);
-      e.frame_timer.async_wait([this, &e](const boost::system::error_code&) {
-        e.frame_timer_armed = false;
-        if (!e.deleted) flush_frames(e);
-      });
+      e.frame_timer.async_wait(
+          [this, self = e.shared_from_this()](const boost::system::error_code&) {
+            self->frame_timer_armed = false;
+            if (!self->deleted) flush_frames(*self);
+          });
     }
   }
 
@@ -574,7 +577,7 @@ struct SceneService::Impl {
     }
     s.pending = true;  // the current frame right away
     e.scene->subscriptions.push_back(s);
-    asio::post(e.strand, [this, &e] { flush_frames(e); });
+    asio::post(e.strand, [this, self = e.shared_from_this()] { flush_frames(*self); });
     return json{{"subscription", s.id}, {"scene", e.scene->id}, {"max_hz", hz}};
   }
 
@@ -759,10 +762,12 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
     impl.answer(peer, req, [&] { return impl.create_scene(req.params); });
     return;
   }
-  const bool known = req.method.rfind("clock.", 0) == 0 || req.method == "scene.delete" ||
-                     req.method == "scene.undo" || req.method == "scene.redo" ||
-                     req.method == "frames.subscribe" || req.method == "frames.unsubscribe" ||
-                     find_scene_method(req.method);
+  const bool clock = req.method == "clock.get" || req.method == "clock.play" ||
+                     req.method == "clock.pause" || req.method == "clock.seek" ||
+                     req.method == "clock.step" || req.method == "clock.freeze";
+  const bool known = clock || req.method == "scene.delete" || req.method == "scene.undo" ||
+                     req.method == "scene.redo" || req.method == "frames.subscribe" ||
+                     req.method == "frames.unsubscribe" || find_scene_method(req.method);
   if (!known) {
     impl.reply_error(peer, req,
                      rpc::Error{rpc::code::kMethodNotFound, "unknown method '" + req.method + "'",

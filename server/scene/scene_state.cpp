@@ -67,7 +67,13 @@ json distribution_to_json(const SpineDistribution& d) {
 }
 
 SpineDistribution distribution_from_json(const json& v, const std::string& field) {
-  if (v.is_string()) return spine_distribution(v.get<std::string>());
+  if (v.is_string()) {
+    try {
+      return spine_distribution(v.get<std::string>());
+    } catch (const FieldError& e) {
+      throw FieldError(field, e.problem());
+    }
+  }
   io::expect_object(v, field,
                     {"name", "from", "to", "initiator", "resistor", "resistance", "spread",
                      "zero_interpolation"});
