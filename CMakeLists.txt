@@ -4,6 +4,8 @@ project(stance VERSION 0.1.0 LANGUAGES CXX)
 # ---- options ----------------------------------------------------------------------------------
 option(STANCE_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(STANCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STANCE_TSAN "Build with ThreadSanitizer (the concurrency tests; scripts/test.sh)" OFF)
+option(STANCE_FUZZ "Build the libFuzzer targets of tests/fuzz (Clang; ASan + UBSan)" OFF)
 option(STANCE_NATIVE "Tune for this machine's CPU (-march=native); the targets hold without it" OFF)
 option(STANCE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(STANCE_BUILD_BENCH "Build the Google Benchmark programs" ON)
@@ -30,7 +32,7 @@ target_compile_options(stance_build_flags INTERFACE -Wall -Wextra -Wpedantic -Ws
                        -Wnon-virtual-dtor -Wold-style-cast -Wconversion -Wno-sign-conversion
                        # GCC 12 reports false positives on std::string concatenation at -O3
                        # (GCC bug 105329); nothing of ours copies overlapping memory.
-                       -Wno-restrict)
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(STANCE_WERROR)
   target_compile_options(stance_build_flags INTERFACE -Werror)
 endif()
@@ -40,6 +42,27 @@ if(STANCE_SANITIZE)
   target_compile_options(stance_build_flags INTERFACE -fsanitize=address,undefined
                          -fno-omit-frame-pointer -fno-sanitize-recover=all
                          -Wno-maybe-uninitialized)
+  target_link_options(stance_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(STANCE_TSAN)
+  if(STANCE_SANITIZE)
+    message(FATAL_ERROR "STANCE_TSAN and STANCE_SANITIZE cannot be combined: build them apart")
+  endif()
+  target_compile_options(stance_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer
+                         -Wno-maybe-uninitialized)
+  target_link_options(stance_build_flags INTERFACE -fsanitize=thread)
+endif()
+if(STANCE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STANCE_FUZZ needs Clang for libFuzzer, not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with CXX=clang++-14 (scripts/fuzz.sh does)")
+  endif()
+  if(STANCE_TSAN)
+    message(FATAL_ERROR "STANCE_FUZZ (ASan) and STANCE_TSAN cannot be combined: build them apart")
+  endif()
+  # Coverage instrumentation for libFuzzer in every library; the fuzz targets link the fuzzer.
+  target_compile_options(stance_build_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(stance_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 if(STANCE_NATIVE)
@@ -54,6 +77,9 @@ if(STANCE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(STANCE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(STANCE_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -3,32 +3,15 @@
 the output comes from those files; the targets are those of the issues."""
 import json
 import platform
-import subprocess
 import sys
 from datetime import datetime, timezone
+
+from machine import compiler, cpu_model
 
 
 def load(path):
     with open(path) as f:
         return json.load(f)
-
-
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def compiler():
-    try:
-        return subprocess.run(["c++", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    except (OSError, IndexError):
-        return "unknown"
 
 
 def by_name(runs):

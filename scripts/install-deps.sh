@@ -16,6 +16,11 @@ packages=(
 if [[ " ${STANCE_DEPS:-} " == *" test "* ]]; then
   packages+=(chromium python3-websocket python3-pytest python3-jsonschema)
 fi
+# STANCE_DEPS="fuzz" (part of "test" too): Clang 14 with libFuzzer and the sanitizer runtimes
+# (libclang-rt-14-dev), and llvm-14 for llvm-symbolizer, for scripts/fuzz.sh.
+if [[ " ${STANCE_DEPS:-} " == *" test "* || " ${STANCE_DEPS:-} " == *" fuzz "* ]]; then
+  packages+=(clang-14 libclang-rt-14-dev llvm-14)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

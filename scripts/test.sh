@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Every test: install what is missing, check formatting, build with warnings as errors and run
-# the whole suite, then build again with AddressSanitizer + UndefinedBehaviorSanitizer and run
-# it again. Exits non-zero on the first failure.
+# the whole suite (C++, Python client, protocol, browser viewer), then the short version of
+# scripts/reliability.sh: the C++ suite again under ASan + UBSan, the concurrency tests under
+# TSan, the fuzz targets for 60 s each, hostile clients, 20 SIGKILLs, a 30 s soak and the solver
+# robustness run (its report goes to build-reliability/RELIABILITY.md; the committed
+# RELIABILITY.md comes from running scripts/reliability.sh itself). Exits non-zero on the first
+# failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STANCE_DEPS=test ./scripts/install-deps.sh
@@ -24,10 +28,5 @@ echo "== tests: protocol schemas and examples, live against $server"
 echo "== tests: browser viewer in Chromium against $server"
 ./scripts/test-web.sh "$server"
 
-echo "== build: ASan + UBSan"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTANCE_SANITIZE=ON \
-  -DSTANCE_WERROR=ON -DSTANCE_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan -j "$jobs"
-echo "== tests: ASan + UBSan"
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan -j "$jobs" --output-on-failure --timeout 900
+echo "== reliability (short version): sanitizers, fuzzing, hostile clients, crash loop, soak"
+BUILD_DIR=build-test ./scripts/reliability.sh --out build-reliability/RELIABILITY.md

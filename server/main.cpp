@@ -44,6 +44,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rate-burst", net.rate_limit_burst, "requests a connection may burst")
       ->capture_default_str();
+  app.add_option("--max-queued-messages", net.max_queued_messages,
+                 "responses and notifications waiting for a slow client before it is closed")
+      ->capture_default_str();
+  app.add_option("--max-queued-bytes", net.max_queued_bytes,
+                 "bytes of them waiting for a slow client before it is closed")
+      ->capture_default_str();
   app.add_option("--idle-timeout", idle_seconds, "close connections silent this long, s")
       ->capture_default_str();
   app.add_option("--max-scenes", scenes.max_scenes, "scenes the server holds")

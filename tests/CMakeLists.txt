@@ -22,6 +22,7 @@ add_subdirectory(integration/net)
 add_subdirectory(unit/scene)
 add_subdirectory(unit/load)
 add_subdirectory(integration/server)
+add_subdirectory(reliability)
 
 # The programs are tests too, failure paths included.
 add_test(NAME demo.reaches_with_feet_planted COMMAND stance-demo)

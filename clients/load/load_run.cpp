@@ -209,6 +209,7 @@ Json server_json(const ServerSample& before, const ServerSample& after, double s
     out["source"] = "proc";
     out["cpu_seconds"] = cpu;
     out["cpu_percent"] = seconds > 0 ? 100.0 * cpu / seconds : 0.0;
+    out["rss_start_bytes"] = before.process->rss_bytes;
     out["rss_bytes"] = after.process->rss_bytes;
     out["peak_rss_bytes"] = after.process->peak_rss_bytes;
   } else if (before.metrics && after.metrics &&

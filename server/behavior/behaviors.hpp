@@ -17,13 +17,17 @@ enum class Foot : std::uint8_t { kLeft = 0, kRight = 1 };
 const char* foot_name(Foot foot);
 inline Foot other_foot(Foot foot) { return foot == Foot::kLeft ? Foot::kRight : Foot::kLeft; }
 
+/// Largest heel raise a foot goal may hold, rad.
+inline constexpr double kMaxHeelRaise = 1.2;
+
 /// Where a foot should be: its ball on the floor, its heading and how far its heel is raised.
 struct FootGoal {
   Vec3 ball = Vec3::Zero();  ///< world position of the ball of the foot (the `<side>_ball` site), m
   double heading = 0.0;      ///< rotation about +Y from facing +Z, rad
   bool heading_free =
       true;                 ///< true: the sole is held flat but free to twist (the paper's default)
-  double heel_raise = 0.0;  ///< rotation about the ball's lateral axis, heel up, rad (>= 0)
+  double heel_raise = 0.0;  ///< rotation about the ball's lateral axis, heel up, rad
+                            ///< (0 ... kMaxHeelRaise)
 };
 
 /// How the centre of mass is kept over the support (paper §4, "The Center of Mass and Balance").

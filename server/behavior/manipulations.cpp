@@ -44,12 +44,15 @@ void rotate_pelvis(Behaviors& b, double forward, double lateral, double twist) {
 void move_com(Behaviors& b, const Vec3& current_com, const Vec3& delta) {
   check_finite(current_com, "com");
   check_finite(delta, "delta");
+  // Checked before anything changes.
+  const double height = (b.balance.hold_height ? b.balance.height : current_com.y()) + delta.y();
+  if (delta.y() != 0.0 && height <= 0.1) {
+    throw FieldError("delta", "would put the centre of mass below 0.1 m");
+  }
   const Vec3 from = b.balance.mode == BalanceMode::kFixed ? b.balance.point : current_com;
   b.balance.mode = BalanceMode::kFixed;
   b.balance.point = Vec3(from.x() + delta.x(), 0.0, from.z() + delta.z());
   if (delta.y() != 0.0) {
-    const double height = (b.balance.hold_height ? b.balance.height : current_com.y()) + delta.y();
-    if (height <= 0.1) throw FieldError("delta", "would put the centre of mass below 0.1 m");
     b.balance.hold_height = true;
     b.balance.height = height;
   }
@@ -67,14 +70,18 @@ void rise_onto_toes(Behaviors& b, const BehaviorRig& rig, const Vec3& current_co
       Eigen::Vector2d(forefeet.x() - current_com.x(), forefeet.z() - current_com.z()).norm();
   const double lift = rise + h - std::sqrt(std::max(0.0, h * h - shift * shift));
   // The ankle turns about the ball on a circle of radius L from the elevation phi above it.
+  // The raise is at most kMaxHeelRaise, and at most what puts the ankle straight above the ball.
   const double L = rig.ankle_from_ball.norm();
   const double phi = std::asin(rig.ankle_from_ball.y() / L);
-  const double s = std::sin(phi) + lift / L;
-  if (!(rise > 0.0) || s >= 1.0) {
-    throw FieldError("rise", "must be between 0 and about " +
-                                 std::to_string(L * (1.0 - std::sin(phi)) - (lift - rise)) + " m");
+  const double max_angle = std::min(kMaxHeelRaise, 0.5 * M_PI - phi);
+  const double max_lift = L * (std::sin(phi + max_angle) - std::sin(phi));
+  if (!(rise > 0.0)) throw FieldError("rise", "must be more than 0 m");
+  if (!(h > 0.1)) throw FieldError("com", "must be more than 0.1 m above the floor");
+  if (!(lift < max_lift)) {
+    throw FieldError(
+        "rise", "must be between 0 and about " + std::to_string(max_lift - (lift - rise)) + " m");
   }
-  const double angle = std::asin(s) - phi;
+  const double angle = std::clamp(std::asin(std::sin(phi) + lift / L) - phi, 0.0, max_angle);
   for (FootGoal& foot : b.feet) foot.heel_raise = angle;
   const Vec3& between_balls = forefeet;
   b.balance.mode = BalanceMode::kFixed;
@@ -96,7 +103,9 @@ void move_foot(Behaviors& b, Foot foot, const Vec3& position, std::optional<doub
 
 void raise_heel(Behaviors& b, Foot foot, double angle) {
   check_finite(angle, "angle");
-  if (angle < 0.0 || angle > 1.2) throw FieldError("angle", "must be between 0 and 1.2 rad");
+  if (angle < 0.0 || angle > kMaxHeelRaise) {
+    throw FieldError("angle", "must be between 0 and 1.2 rad");
+  }
   b.feet[static_cast<int>(foot)].heel_raise = angle;
 }
 

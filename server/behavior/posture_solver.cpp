@@ -117,7 +117,9 @@ Behaviors behaviors_from_posture(const Model& model, const Data& data, const Beh
     FootGoal& g = b.feet[static_cast<int>(foot)];
     g.ball = X.p;
     g.heading = std::atan2(forward.x(), forward.z());
-    g.heel_raise = std::max(0.0, std::asin(std::clamp(-forward.y(), -1.0, 1.0)));
+    // A foot pitched down further than a goal may hold (a leg stretched after a goal out of
+    // reach) gives the largest raise, so that the behaviours stay valid.
+    g.heel_raise = std::clamp(std::asin(std::clamp(-forward.y(), -1.0, 1.0)), 0.0, kMaxHeelRaise);
   }
   b.balance.point = Vec3(data.p_W_com.x(), 0.0, data.p_W_com.z());
   b.balance.height = data.p_W_com.y();
@@ -146,7 +148,7 @@ void validate_behaviors(const Behaviors& b) {
     if (!b.feet[f].ball.allFinite()) throw FieldError(field + ".position", "not finite");
     if (!std::isfinite(b.feet[f].heading)) throw FieldError(field + ".heading", "not finite");
     if (!std::isfinite(b.feet[f].heel_raise) || b.feet[f].heel_raise < 0.0 ||
-        b.feet[f].heel_raise > 1.2) {
+        b.feet[f].heel_raise > kMaxHeelRaise) {
       throw FieldError(field + ".heel_raise", "must be between 0 and 1.2 rad");
     }
   }
@@ -182,14 +184,31 @@ void assemble(const Model& model, const Data& data, const Behaviors& b, PostureW
   Constraint pos = make_constraint(ConstraintKind::kPosition, ball, w.foot, "free_foot");
   pos.target_position = goal.ball;
   ws.constraints.push_back(pos);
-  if (goal.heading_free) {
-    // Sole normal along the vertical tilted by the heel raise, about the foot's current heading.
-    const Vec3 forward = site_pose(model, data, ball).R.col(2);
-    const double heading = std::atan2(forward.x(), forward.z());
+  if (goal.heading_free && goal.heel_raise == 0.0) {
+    // Sole normal vertical, twist about it free.
     Constraint flat = make_constraint(ConstraintKind::kAxisAlign, ball, w.foot, "free_foot_sole");
     flat.site_axis = Vec3::UnitY();
-    flat.target_axis = rot_y(heading) * rot_x(goal.heel_raise) * Vec3::UnitY();
+    flat.target_axis = Vec3::UnitY();
     ws.constraints.push_back(flat);
+  } else if (goal.heading_free) {
+    // A raised heel with the heading free: R = Ry(any) Rx(heel_raise). Aligning the sole normal
+    // with a tilted axis would leave the foot free to turn about that tilted axis, which rolls it
+    // onto its edge; instead the ball's lateral axis is held level (a point `lever` to its side
+    // at the ball's height) and its forward axis pitched down by the raise (a point `lever`
+    // behind it, at the height the raise lifts it to), leaving only the turn about the vertical.
+    const double lever = 0.2;  // m, as the angular residuals' length scale
+    Constraint level =
+        make_constraint(ConstraintKind::kPointOnPlane, ball, w.foot, "free_foot_sole");
+    level.site_point = Vec3(lever, 0.0, 0.0);
+    level.target_position = goal.ball;
+    level.target_axis = Vec3::UnitY();
+    ws.constraints.push_back(level);
+    Constraint heel =
+        make_constraint(ConstraintKind::kPointOnPlane, ball, w.foot, "free_foot_heel");
+    heel.site_point = Vec3(0.0, 0.0, -lever);
+    heel.target_position = goal.ball + Vec3(0.0, lever * std::sin(goal.heel_raise), 0.0);
+    heel.target_axis = Vec3::UnitY();
+    ws.constraints.push_back(heel);
   } else {
     ws.constraints.push_back(
         orientation_hold(ball, foot_goal_pose(goal).R, w.foot, "free_foot_sole"));

@@ -60,8 +60,9 @@ struct PostureWorkspace {
 };
 
 /// The behaviours that hold the current posture as it is: dominant foot as rooted (or left),
-/// both feet goals where the feet are, balance fixed at the current COM projection, pelvis hold
-/// on at the current pelvis orientation, other holds off with their current orientations.
+/// both feet goals where the feet are (a foot's pitch read as its heel raise, clamped to
+/// 0 ... kMaxHeelRaise; a roll is not held), balance fixed at the current COM projection, pelvis
+/// hold on at the current pelvis orientation, other holds off with their current orientations.
 Behaviors behaviors_from_posture(const Model& model, const Data& data, const BehaviorRig& rig);
 
 /// World pose the goal asks of a foot's ball site: R = Ry(heading) Rx(heel_raise), at goal.ball.

@@ -1,5 +1,6 @@
 #include "kinematics/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -26,8 +27,12 @@ void check_name(const std::string& name, const std::string& field) {
   if (name.empty()) throw FieldError(field, "empty name");
 }
 
+// A position or centre of mass, m: finite and within kMaxFigureLength.
 void check_finite_vec(const Vec3& v, const std::string& field) {
   if (!v.allFinite()) throw FieldError(field, "not a finite vector");
+  if (v.cwiseAbs().maxCoeff() > kMaxFigureLength) {
+    throw FieldError(field, "a coordinate beyond 1000 m");
+  }
 }
 
 Mat3 checked_rotation(const Quat& q, const std::string& field) {
@@ -95,6 +100,7 @@ Model build_model(const FigureSpec& spec) {
     }
     if (!std::isfinite(s.mass)) throw FieldError(field + ".mass", "not a finite number");
     if (s.mass < 0.0) throw FieldError(field + ".mass", "negative mass");
+    if (s.mass > kMaxSegmentMass) throw FieldError(field + ".mass", "above 1e6 kg");
     check_finite_vec(s.com, field + ".com");
   }
   auto root_it = segment_index.find(spec.root_segment);
@@ -162,6 +168,10 @@ Model build_model(const FigureSpec& spec) {
       }
       if (d.kind == DofKind::kRotation && (d.upper - d.lower) > 4.0 * M_PI) {
         throw FieldError(dfield, "rotation range wider than 4 pi");
+      }
+      if (d.kind == DofKind::kTranslation &&
+          std::max(std::abs(d.lower), std::abs(d.upper)) > kMaxFigureLength) {
+        throw FieldError(dfield, "translation limit beyond 1000 m");
       }
     }
   }

@@ -79,10 +79,17 @@ struct Model {
   int site_id(const std::string& name, const std::string& field = "site") const;
 };
 
+/// Largest coordinate of a position or centre of mass, and largest translation limit, that
+/// build_model accepts, m; and largest segment mass, kg. Finite values beyond them could make the
+/// sums of forward kinematics and the centre of mass overflow to infinity (1e308 + 1e308).
+inline constexpr double kMaxFigureLength = 1e3;
+inline constexpr double kMaxSegmentMass = 1e6;
+
 /// Validates `spec` and builds its Model. Throws FieldError naming the offending field, e.g.
 /// `joints[12].dofs[1].axis: not a unit vector`, `joints[3].parent: unknown segment 'x'`,
 /// `segments[2].mass: negative`, `joints[5].dofs[0]: lower > upper`, `joints: cycle through 'x'`,
-/// `segments[4].name: duplicate 'x'`, `segments: 'x' is not reached from the root segment`.
+/// `segments[4].name: duplicate 'x'`, `segments: 'x' is not reached from the root segment`,
+/// `joints[2].position: a coordinate beyond 1000 m`, `segments[1].mass: above 1e6 kg`.
 Model build_model(const FigureSpec& spec);
 
 }  // namespace stance

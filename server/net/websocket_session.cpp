@@ -57,6 +57,9 @@ class SessionPeer final : public Peer {
 
 /// Read buffer capacity kept between messages, bytes.
 constexpr std::size_t kKeptReadBufferBytes = 64 * 1024;
+/// At most this much of a message is read at a time, bytes: a message never holds more than the
+/// limit plus this in memory before it is refused.
+constexpr std::size_t kReadChunkBytes = 64 * 1024;
 
 SendQueueLimits queue_limits(const ServerConfig& config) {
   SendQueueLimits limits;
@@ -124,7 +127,11 @@ void WebsocketSession::run(http::request<http::string_body> request) {
     response.set(http::field::server, server_name());
     response.set(http::field::sec_websocket_protocol, kSubprotocol);
   }));
-  ws_.read_message_max(config.max_message_bytes);
+  // The message size limit is enforced by on_read rather than by Beast: Beast 1.74 fails an
+  // oversized message by sending 1009 and closing after a single read of the rest, so the client,
+  // still sending, gets a reset and usually never sees the 1009. on_read closes through
+  // async_close instead, which reads and discards the rest and waits for the client's close.
+  ws_.read_message_max(0);
   ws_.auto_fragment(false);
   ws_.async_accept(request,
                    beast::bind_front_handler(&WebsocketSession::on_accept, shared_from_this()));
@@ -174,12 +181,30 @@ void WebsocketSession::on_accept(beast::error_code ec) {
 }
 
 void WebsocketSession::do_read() {
-  ws_.async_read(buffer_,
-                 beast::bind_front_handler(&WebsocketSession::on_read, shared_from_this()));
+  ws_.async_read_some(buffer_, kReadChunkBytes,
+                      beast::bind_front_handler(&WebsocketSession::on_read, shared_from_this()));
 }
 
 void WebsocketSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
   if (ec) return finish(ec);
+  if (buffer_.size() > state_->config().max_message_bytes) {
+    // Refused with 1009; what is queued for the client is dropped, and no more is read here
+    // (async_close reads and discards the rest of the message).
+    too_big_ = true;
+    buffer_.consume(buffer_.size());
+    buffer_.shrink_to_fit();
+    bool kick = false;
+    {
+      std::lock_guard lock(mutex_);
+      kick = request_close_locked(
+          websocket::close_code::too_big,
+          fmt::format("message larger than {} bytes", state_->config().max_message_bytes),
+          /*flush=*/false);
+    }
+    if (kick) do_write();
+    return;
+  }
+  if (!ws_.is_message_done()) return do_read();
   state_->metrics().messages_received_total.fetch_add(1, std::memory_order_relaxed);
   const auto data = buffer_.cdata();
   on_message(std::string_view(static_cast<const char*>(data.data()), data.size()));
@@ -394,6 +419,8 @@ void WebsocketSession::on_close(beast::error_code ec) {
   if (ec && ec != asio::error::operation_aborted && ec != websocket::error::closed) {
     spdlog::debug("connection {}: close failed: {}", id_, ec.message());
   }
+  // Otherwise the pending read finishes the session; after an oversized message none is pending.
+  if (too_big_) finish(websocket::error::message_too_big);
 }
 
 void WebsocketSession::finish(beast::error_code ec) {

@@ -91,6 +91,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   bool accepted_ = false;       ///< the handshake completed
   bool close_started_ = false;  ///< async_close issued
   bool finished_ = false;       ///< finish() ran
+  bool too_big_ = false;        ///< an oversized message is being refused: no more reads
 };
 
 }  // namespace stance::net

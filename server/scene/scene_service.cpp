@@ -113,6 +113,10 @@ struct SceneService::Impl {
     }
     for (const auto& dir : fs::directory_iterator(config.data_dir / "scenes")) {
       if (!dir.is_directory()) continue;
+      if (SceneStore::is_removed(dir.path())) {
+        fs::remove_all(dir.path(), ec);  // a deletion that a crash interrupted
+        continue;
+      }
       const std::string id = dir.path().filename().string();
       try {
         std::optional<json> state = SceneStore::load(dir.path());
@@ -279,14 +283,16 @@ struct SceneService::Impl {
 
   // ---- frames ----
 
-  void publish(SceneEntry& e) {
+  // `immediately`: send every pending frame now, ignoring max_hz; used for the
+  // last frame of a play so that it reaches clients before "clock.stopped" does.
+  void publish(SceneEntry& e, bool immediately = false) {
     Scene& scene = *e.scene;
     ++scene.frame_seq;
     for (Subscription& s : scene.subscriptions) s.pending = true;
-    flush_frames(e);
+    flush_frames(e, immediately);
   }
 
-  void flush_frames(SceneEntry& e) {
+  void flush_frames(SceneEntry& e, bool ignore_rate = false) {
     Scene& scene = *e.scene;
     const auto now = SteadyClock::now();
     auto earliest = SteadyClock::time_point::max();
@@ -308,7 +314,7 @@ struct SceneService::Impl {
       if (!s.pending) continue;
       const auto due = s.last_sent + std::chrono::duration_cast<SteadyClock::duration>(
                                          std::chrono::duration<double>(s.min_interval));
-      if (due > now) {
+      if (due > now && !ignore_rate) {
         earliest = std::min(earliest, due);
         continue;
       }
@@ -531,7 +537,7 @@ struct SceneService::Impl {
       scene.clock = pause(scene.clock);
     }
     if (scene.shown != nullptr) observe(scene.shown->report);
-    publish(*entry);
+    publish(*entry, /*immediately=*/!scene.clock.playing);
     if (scene.clock.playing) {
       schedule_tick(entry);
     } else {

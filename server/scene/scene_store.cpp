@@ -130,11 +130,27 @@ std::optional<nlohmann::json> SceneStore::load(const fs::path& dir) {
 }
 
 void SceneStore::remove() {
+  // Renamed away first, in one step that is synced, so that a crash mid-removal never leaves
+  // half a scene (a snapshot without its journal) to be restored at an older revision.
+  const fs::path gone =
+      dir_.parent_path() / (std::string(kRemovedPrefix) + dir_.filename().string());
+  std::error_code ec;
+  fs::remove_all(gone, ec);
+  fs::rename(dir_, gone, ec);
+  if (ec) throw StorageError("cannot remove " + dir_.string() + ": " + ec.message());
   if (journal_fd_ >= 0) ::close(journal_fd_);
   journal_fd_ = -1;
-  std::error_code ec;
-  fs::remove_all(dir_, ec);
-  if (ec) throw StorageError("cannot remove " + dir_.string() + ": " + ec.message());
+  try {
+    sync_dir(dir_.parent_path());
+  } catch (const StorageError&) {
+    // The rename happened, so the scene is gone for this process and for a restart after a
+    // crash; only a power cut before the directory reached the disk could bring it back.
+  }
+  fs::remove_all(gone, ec);
+}
+
+bool SceneStore::is_removed(const fs::path& dir) {
+  return dir.filename().string().starts_with(kRemovedPrefix);
 }
 
 }  // namespace stance

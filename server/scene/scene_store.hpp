@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -40,8 +41,14 @@ class SceneStore {
   /// The newest state stored in `dir`: the last complete journal line, else the snapshot; nullopt
   /// when there is neither. A line that is not JSON (torn) is skipped.
   static std::optional<nlohmann::json> load(const std::filesystem::path& dir);
-  /// Deletes the scene's files and directory.
+  /// Deletes the scene's files and directory: renames the directory to `kRemovedPrefix` + its
+  /// name (synced), then removes that. Throws StorageError when the rename fails (the scene's
+  /// files are then as they were).
   void remove();
+  /// Whether `dir` is what a remove() interrupted by a crash left behind (to be deleted, never
+  /// restored).
+  static bool is_removed(const std::filesystem::path& dir);
+  static constexpr std::string_view kRemovedPrefix = ".removed-";
 
   const std::filesystem::path& dir() const { return dir_; }
   std::size_t records() const { return records_; }

@@ -471,9 +471,8 @@ TEST_F(ServerTest, OversizedMessagesClose1009AndOthersAreServed) {
   ASSERT_EQ(at_limit.size(), 4096u);
   ASSERT_TRUE(c->send_text(at_limit));
   ASSERT_TRUE(c->receive_until_id(1));
-  // One byte more closes the connection. (The send itself may fail: Beast 1.74's teardown after
-  // a protocol error can reset the connection before all of a large message is written; the
-  // close frame is still there to read.)
+  // One byte more closes the connection with 1009 (tests/reliability/hostile_clients_test sends
+  // megabytes more: the server reads and discards them, and the 1009 still arrives).
   ASSERT_TRUE(c->is_open());
   c->send_text(at_limit + " ");
   EXPECT_TRUE(c->wait_closed(2000ms));

@@ -1,12 +1,11 @@
-// The stance-server program over real sockets: the methods a client uses, their error paths,
-// several clients on one scene, and crash safety (SIGKILL, restart, every acknowledged edit
-// present).
+// The stance-server program over real sockets: the methods a client uses, their error paths and
+// several clients on one scene. Crash safety (SIGKILL, restart, every acknowledged edit present)
+// is tests/reliability/crash_loop_test.cpp.
 #include <filesystem>
-#include <random>
-#include <thread>
 
 #include <gtest/gtest.h>
 
+#include "support/rpc_session.hpp"
 #include "support/server_process.hpp"
 #include "support/ws_client.hpp"
 
@@ -18,45 +17,8 @@ using test::Json;
 using test::ServerProcess;
 using test::WsClient;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("stance-it-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
-struct Connected {
-  WsClient client;
-  Json hello;
-  explicit Connected(const ServerProcess& server) {
-    const auto hs = client.connect(server.url());
-    EXPECT_TRUE(hs.accepted) << hs.status << " " << hs.body;
-    hello = client.receive_until_method("server.hello").value_or(Json());
-  }
-  // Notifications read while waiting for responses, oldest first.
-  std::vector<Json> seen;
-  // The next notification `method`, from those already read or from the socket.
-  std::optional<Json> notification(std::string_view method) {
-    for (auto it = seen.begin(); it != seen.end(); ++it) {
-      if (it->value("method", "") == method) {
-        Json m = std::move(*it);
-        seen.erase(it);
-        return m;
-      }
-    }
-    return client.receive_until_method(method);
-  }
-  Json result(std::string_view method, const Json& params = Json::object()) {
-    const auto r = client.call(method, params, test::Milliseconds(-1), &seen);
-    EXPECT_TRUE(r && r->contains("result")) << method << ": " << (r ? r->dump() : "no answer");
-    return r && r->contains("result") ? (*r)["result"] : Json();
-  }
-  int error(std::string_view method, const Json& params = Json::object()) {
-    const auto r = client.call(method, params);
-    EXPECT_TRUE(r && r->contains("error")) << method << ": " << (r ? r->dump() : "no answer");
-    return r && r->contains("error") ? (*r)["error"]["code"].get<int>() : 0;
-  }
-};
+using test::RpcSession;
+using test::temp_dir;
 
 class ServerProcessTest : public ::testing::Test {
  protected:
@@ -70,7 +32,7 @@ class ServerProcessTest : public ::testing::Test {
 TEST_F(ServerProcessTest, ServesTheDefaultSceneToAClient) {
   ServerProcess server(STANCE_SERVER_BINARY, dir.string());
   ASSERT_TRUE(server.started()) << server.output();
-  Connected c(server);
+  RpcSession c(server.url());
   EXPECT_EQ(c.hello["params"]["protocol"], "stance.v1");
   EXPECT_EQ(c.hello["params"]["scenes"][0], "default");
   const Json fig = c.result("figure.describe", {{"scene", "default"}});
@@ -93,7 +55,7 @@ TEST_F(ServerProcessTest, ServesTheDefaultSceneToAClient) {
 TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
   ServerProcess server(STANCE_SERVER_BINARY, dir.string());
   ASSERT_TRUE(server.started()) << server.output();
-  Connected a(server), b(server);
+  RpcSession a(server.url()), b(server.url());
   const Json before = a.result("scene.get", {{"scene", "default"}});
   // Malformed JSON, NaN, wrong types, unknown names, out of range, oversized arrays.
   ASSERT_TRUE(a.client.send_text("{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":"));
@@ -126,7 +88,7 @@ TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
 TEST_F(ServerProcessTest, AnEditByOneClientReachesTheOthers) {
   ServerProcess server(STANCE_SERVER_BINARY, dir.string());
   ASSERT_TRUE(server.started()) << server.output();
-  Connected a(server), b(server);
+  RpcSession a(server.url()), b(server.url());
   b.result("frames.subscribe", {{"scene", "default"}, {"max_hz", 60}});
   ASSERT_TRUE(b.notification("frame"));
   const Json hand = a.result(
@@ -157,46 +119,6 @@ TEST_F(ServerProcessTest, AnEditByOneClientReachesTheOthers) {
   const Json p = seen["sites"]["right_palm"]["position"];
   EXPECT_NEAR(p[1].get<double>(), y + 0.2, 2e-3);
   EXPECT_NEAR(p[2].get<double>(), z + 0.2, 2e-3);
-}
-
-// Edits, SIGKILL at a random moment, restart: every acknowledged edit is present.
-TEST_F(ServerProcessTest, EveryAcknowledgedEditSurvivesSigkill) {
-  std::mt19937 rng(1991);
-  int acknowledged_rev = 0;
-  Json acknowledged_posture;
-  for (int round = 0; round < 5; ++round) {
-    ServerProcess server(STANCE_SERVER_BINARY, dir.string());
-    ASSERT_TRUE(server.started()) << server.output();
-    Connected c(server);
-    const Json state = c.result("scene.get", {{"scene", "default"}});
-    ASSERT_EQ(state["rev"].get<int>(), acknowledged_rev) << "round " << round;
-    if (round > 0) EXPECT_EQ(state["posture"], acknowledged_posture) << "round " << round;
-    // Edits as fast as they are answered, killed after a random number of them, with one more
-    // sent and not yet answered when the kill comes.
-    const int edits = 3 + static_cast<int>(rng() % 8);
-    for (int i = 0; i < edits; ++i) {
-      const Json r = c.result("manipulate.bend_torso",
-                              {{"scene", "default"}, {"forward", 0.05 * ((round * 7 + i) % 12)}});
-      acknowledged_rev = r["rev"];
-    }
-    acknowledged_posture = c.result("scene.get", {{"scene", "default"}})["posture"];
-    c.client.send_request(999, "manipulate.rotate_pelvis", {{"scene", "default"}, {"twist", 0.2}});
-    std::this_thread::sleep_for(std::chrono::microseconds(rng() % 3000));
-    server.kill();
-    // The unanswered edit may or may not have been stored; if it was, it is the newest.
-    ServerProcess peek(STANCE_SERVER_BINARY, dir.string());
-    ASSERT_TRUE(peek.started()) << peek.output();
-    Connected p(peek);
-    const Json now = p.result("scene.get", {{"scene", "default"}});
-    ASSERT_GE(now["rev"].get<int>(), acknowledged_rev);
-    ASSERT_LE(now["rev"].get<int>(), acknowledged_rev + 1);
-    if (now["rev"].get<int>() == acknowledged_rev) {
-      EXPECT_EQ(now["posture"], acknowledged_posture);
-    }
-    acknowledged_rev = now["rev"];
-    acknowledged_posture = now["posture"];
-    peek.kill();
-  }
 }
 
 }  // namespace

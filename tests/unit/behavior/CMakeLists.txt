@@ -1,3 +1,4 @@
 stance_add_test(spine_test spine_test.cpp stance_behavior stance_figure)
 stance_add_test(support_polygon_test support_polygon_test.cpp stance_behavior stance_figure)
 stance_add_test(behaviors_test behaviors_test.cpp stance_behavior stance_figure)
+stance_add_test(robustness_test robustness_test.cpp stance_timeline stance_behavior stance_figure)

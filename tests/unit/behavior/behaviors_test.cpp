@@ -7,6 +7,7 @@
 #include "common/check.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "support/human.hpp"
+#include "support/posture_invariants.hpp"
 
 namespace stance {
 namespace {
@@ -31,15 +32,7 @@ class BehaviorsTest : public ::testing::TestWithParam<BalanceMethod> {
   // Solves and checks what holds after every solve: limits, no NaN, a filled report (test 8).
   const PostureReport& solve(std::span<const Constraint> goals = {}) {
     const PostureReport& r = solve_posture(model_, data_, behaviors_, goals, options_, ws_);
-    EXPECT_TRUE(data_.q.allFinite());
-    for (int k = 0; k < model_.ndofs(); ++k) {
-      EXPECT_GE(data_.q[k], model_.dof_lower[k]) << model_.dof_names[k];
-      EXPECT_LE(data_.q[k], model_.dof_upper[k]) << model_.dof_names[k];
-    }
-    EXPECT_GE(r.balance_iterations, 1);
-    EXPECT_EQ(r.solve.constraints.size(), ws_.constraints.size());
-    EXPECT_FALSE(r.support.vertices.empty());
-    EXPECT_TRUE(r.com.allFinite());
+    testing::expect_posture_invariants(model_, data_, r, ws_.constraints.size());
     return r;
   }
 

@@ -123,7 +123,24 @@ INSTANTIATE_TEST_SUITE_P(
                     "groups.g[1]", "unknown name 'zz'"},
         BadSpecCase{"infinite joint position",
                     [](FigureSpec& s) { s.joints[0].position.x() = INFINITY; },
-                    "joints[0].position", "not a finite vector"}));
+                    "joints[0].position", "not a finite vector"},
+        // Finite but huge values would overflow the sums of forward kinematics and the centre
+        // of mass (found by tests/fuzz/figure_fuzz).
+        BadSpecCase{"joint position beyond the figure length",
+                    [](FigureSpec& s) { s.joints[0].position.y() = 1e308; }, "joints[0].position",
+                    "a coordinate beyond 1000 m"},
+        BadSpecCase{"root position beyond the figure length",
+                    [](FigureSpec& s) { s.root_position.x() = -2e3; }, "root_position",
+                    "a coordinate beyond 1000 m"},
+        BadSpecCase{"segment centre of mass beyond the figure length",
+                    [](FigureSpec& s) { s.segments[1].com.z() = 1e200; }, "segments[1].com",
+                    "a coordinate beyond 1000 m"},
+        BadSpecCase{"segment mass above the limit",
+                    [](FigureSpec& s) { s.segments[1].mass = 1e308; }, "segments[1].mass",
+                    "above 1e6 kg"},
+        BadSpecCase{"translation limit beyond the figure length",
+                    [](FigureSpec& s) { s.joints[0].dofs[0].upper = 1e308; }, "joints[0].dofs[0]",
+                    "translation limit beyond 1000 m"}));
 
 TEST(Model, BuildsFlatArraysParentsFirst) {
   const Model model = build_model(small_spec());
