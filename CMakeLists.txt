@@ -48,8 +48,10 @@ if(STANCE_TSAN)
   if(STANCE_SANITIZE)
     message(FATAL_ERROR "STANCE_TSAN and STANCE_SANITIZE cannot be combined: build them apart")
   endif()
+  # GCC 12 warns (-Wtsan) that ThreadSanitizer does not model the std::atomic_thread_fence that
+  # Boost.Asio uses; the fence only orders what Asio's own atomics already order.
   target_compile_options(stance_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer
-                         -Wno-maybe-uninitialized)
+                         -Wno-maybe-uninitialized $<$<CXX_COMPILER_ID:GNU>:-Wno-tsan>)
   target_link_options(stance_build_flags INTERFACE -fsanitize=thread)
 endif()
 if(STANCE_FUZZ)

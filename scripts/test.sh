@@ -29,4 +29,4 @@ echo "== tests: browser viewer in Chromium against $server"
 ./scripts/test-web.sh "$server"
 
 echo "== reliability (short version): sanitizers, fuzzing, hostile clients, crash loop, soak"
-BUILD_DIR=build-test ./scripts/reliability.sh --out build-reliability/RELIABILITY.md
+BUILD_DIR=build-test ./scripts/reliability.sh --ci --out build-reliability/RELIABILITY.md

@@ -318,7 +318,9 @@ struct SceneService::Impl {
         earliest = std::min(earliest, due);
         continue;
       }
+      // The peer may have gone since the sweep above (its last owner is another thread).
       auto peer = s.peer.lock();
+      if (!peer) continue;
       const std::string& body = body_for(s.fields);
       auto text = std::make_shared<std::string>();
       text->reserve(body.size() + 80);

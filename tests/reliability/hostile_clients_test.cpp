@@ -40,6 +40,15 @@ using test::RpcSession;
 using test::ServerProcess;
 using test::WsClient;
 
+// Under a sanitizer the server's allocator keeps freed memory in quarantine and every request
+// costs several times more, so memory bounds and the other clients' service times are asserted
+// in the normal build only (scripts/reliability.sh records them from that build).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 std::size_t open_fds(int pid) {
   std::size_t n = 0;
   std::error_code ec;
@@ -231,10 +240,12 @@ TEST_F(HostileClientsTest, AClientThatStopsReadingIsBoundedWarnedAndDropped) {
     if (j.value("method", "") == "server.warning") ++warnings;
   }
   EXPECT_GE(warnings, 1) << "the slow client is warned before it is dropped";
-  EXPECT_EQ(failed, 0) << "every one of the dragger's moves is answered";
-  // Bounded: the queue's bytes plus what the kernel and allocator hold on to.
   const double growth_mb = (static_cast<double>(rss_peak) - static_cast<double>(rss_before)) / 1e6;
-  EXPECT_LT(growth_mb, 2.0 * static_cast<double>(kQueueBytes) / 1e6 + 32.0);
+  if (!kSanitized) {
+    EXPECT_EQ(failed, 0) << "every one of the dragger's moves is answered within 5 s";
+    // Bounded: the queue's bytes plus what the kernel and allocator hold on to.
+    EXPECT_LT(growth_mb, 2.0 * static_cast<double>(kQueueBytes) / 1e6 + 32.0);
+  }
   const auto metrics = load::http_get("127.0.0.1", server.port(), "/metrics", 2000);
   ASSERT_TRUE(metrics);
   const auto samples = load::parse_prometheus(*metrics);
