@@ -117,7 +117,8 @@ tsan_suite() {
   for t in "${tsan_tests[@]}"; do
     echo "-- $t"
     TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1" \
-      "build-tsan/$t" --gtest_brief=1 2>&1 | tee "$out/tsan-$(basename "$t").log" || status=1
+      "build-tsan/$t" --gtest_brief=1 >"$out/tsan-$(basename "$t").log" 2>&1 || status=1
+    tail -n 3 "$out/tsan-$(basename "$t").log"
     reports=$((reports + $(grep -c '^WARNING: ThreadSanitizer' "$out/tsan-$(basename "$t").log" || true)))
   done
   echo "reliability-result tsan programs=${#tsan_tests[@]} reports=$reports"
