@@ -181,7 +181,21 @@ struct Reach {
 };
 
 // The random driver: one figure, its behaviours and up to three reach goals.
-class RobustnessTest : public ::testing::TestWithParam<BalanceMethod> {
+// The seeded random draws both fixtures make.
+struct RandomDraws {
+  std::mt19937_64 rng_;
+  double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
+  bool chance(double p) { return uniform(0.0, 1.0) < p; }
+  int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
+  Vec3 direction() {
+    Vec3 v;
+    do v = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+    while (v.squaredNorm() > 1.0 || v.squaredNorm() < 1e-4);
+    return v.normalized();
+  }
+};
+
+class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected RandomDraws {
  protected:
   RobustnessTest() : model_(testing::human_model()), data_(model_), ws_(model_) {
     reset_posture(model_, data_, ws_.rig, behaviors_);
@@ -206,16 +220,6 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod> {
         site_pose(model_, data_, ws_.rig.ball[1]).p - site_pose(model_, data_, ws_.rig.ball[0]).p;
   }
 
-  std::mt19937_64 rng_;
-  double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
-  bool chance(double p) { return uniform(0.0, 1.0) < p; }
-  int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
-  Vec3 direction() {
-    Vec3 v;
-    do v = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-    while (v.squaredNorm() > 1.0 || v.squaredNorm() < 1e-4);
-    return v.normalized();
-  }
   // An angle: mostly moderate, sometimes past every limit, sometimes absurd.
   double angle() {
     const int c = pick(10);
@@ -920,22 +924,12 @@ TEST_P(RobustnessTest, BadInputsThrowTheDocumentedErrorAndChangeNothing) {
 
 // Random timelines of overlapping actions of every kind (extreme targets and weights, actions
 // shorter than a frame, edits, undos), played frame by frame and seeked at random.
-class TimelineRobustnessTest : public ::testing::Test {
+class TimelineRobustnessTest : public ::testing::Test, protected RandomDraws {
  protected:
   TimelineRobustnessTest() : model_(testing::human_model()), rest_(model_), ws_(model_) {
     reset_posture(model_, rest_, ws_.rig, base_);
   }
 
-  std::mt19937_64 rng_;
-  double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
-  bool chance(double p) { return uniform(0.0, 1.0) < p; }
-  int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
-  Vec3 direction() {
-    Vec3 v;
-    do v = Vec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-    while (v.squaredNorm() > 1.0 || v.squaredNorm() < 1e-4);
-    return v.normalized();
-  }
   Quat rotation(double max_angle) {
     return Quat(Eigen::AngleAxisd(uniform(0.0, max_angle), direction()));
   }
