@@ -283,13 +283,13 @@ struct SceneService::Impl {
 
   // ---- frames ----
 
-  // `immediately`: send every pending frame now, ignoring max_hz; used for the
-  // last frame of a play so that it reaches clients before "clock.stopped" does.
-  void publish(SceneEntry& e, bool immediately = false) {
+  // `ignore_rate`: send every pending frame now, whatever max_hz; used for the last frame of a
+  // play so that it reaches clients before "clock.stopped" does.
+  void publish(SceneEntry& e, bool ignore_rate = false) {
     Scene& scene = *e.scene;
     ++scene.frame_seq;
     for (Subscription& s : scene.subscriptions) s.pending = true;
-    flush_frames(e, immediately);
+    flush_frames(e, ignore_rate);
   }
 
   void flush_frames(SceneEntry& e, bool ignore_rate = false) {
@@ -539,7 +539,7 @@ struct SceneService::Impl {
       scene.clock = pause(scene.clock);
     }
     if (scene.shown != nullptr) observe(scene.shown->report);
-    publish(*entry, /*immediately=*/!scene.clock.playing);
+    publish(*entry, /*ignore_rate=*/!scene.clock.playing);
     if (scene.clock.playing) {
       schedule_tick(entry);
     } else {

@@ -1,5 +1,6 @@
 // SceneService driven without a network: requests in, responses, notifications and frames out.
 #include "scene/scene_service.hpp"
+#include "scene/scene_store.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -340,6 +341,27 @@ TEST_F(SceneServiceTest, ATornLastRecordIsIgnored) {
   const json after = c.result("scene.get", {{"scene", "default"}});
   EXPECT_EQ(after["rev"], good["rev"]);
   EXPECT_EQ(after["posture"], good["posture"]);
+}
+
+// A scene.delete that a crash interrupted leaves the scene's directory renamed, not half
+// removed: on start it is swept away and the scene is not restored.
+TEST_F(SceneServiceTest, ADeletionInterruptedByACrashIsNeverRestored) {
+  std::string id;
+  {
+    Client c(*service, 1);
+    id = c.result("scene.create", {{"name", "doomed"}})["scene"];
+    c.result("manipulate.bend_torso", {{"scene", id}, {"forward", 0.3}});
+  }
+  service.reset();
+  // What remove() leaves between its rename and its remove_all: the whole scene, renamed.
+  const fs::path renamed = dir / "scenes" / (std::string(SceneStore::kRemovedPrefix) + id);
+  fs::rename(dir / "scenes" / id, renamed);
+  ASSERT_TRUE(fs::exists(renamed / "snapshot.json"));
+  service = make_service(dir);
+  Client c(*service, 2);
+  EXPECT_EQ(error_code(c.call("scene.get", {{"scene", id}})), rpc::code::kUnknownScene);
+  EXPECT_EQ(c.result("scene.list")["scenes"].size(), 1u);
+  EXPECT_FALSE(fs::exists(renamed));
 }
 
 TEST_F(SceneServiceTest, AFullDiskRejectsTheEditInsteadOfAcknowledgingIt) {
