@@ -1,6 +1,6 @@
-# Stance on Debian bookworm: a build stage with the toolchain (the same install script and build
-# steps as ./scripts/run.sh), then a slim runtime stage with the server, the built viewer and the
-# default figure, running as a non-root user.
+# Stance on Debian bookworm: a build stage with the toolchain (scripts/build.sh, the build that
+# ./scripts/run.sh runs), then a slim runtime stage with the server, the built viewer and the
+# default figure, running as a non-root user. .dockerignore keeps local build trees out.
 #   docker build -f docker/Dockerfile -t stance .
 #   docker run --rm -p 8080:8080 -v stance-data:/var/lib/stance stance
 # or: docker compose -f docker/compose.yaml up
@@ -9,10 +9,7 @@ WORKDIR /src
 COPY scripts/install-deps.sh scripts/install-deps.sh
 RUN ./scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTANCE_BUILD_TESTS=OFF \
-      -DSTANCE_BUILD_BENCH=OFF \
- && cmake --build build --target stance-server stance-demo stance-figure \
- && ./scripts/build-web.sh
+RUN ./scripts/build.sh && rm -rf /var/lib/apt/lists/*
 
 FROM debian:bookworm-slim
 RUN apt-get update -qq \

@@ -1,12 +1,9 @@
 #!/usr/bin/env bash
-# The main job: install what is missing, build the server and the browser viewer, and start
-# stance-server on http://127.0.0.1:8080/ with the default scene (the default figure) and the
-# viewer at /. Scenes are kept in ./stance-data. Extra arguments go to stance-server (try --help).
+# The main job: install what is missing, build the server and the browser viewer
+# (scripts/build.sh), and start stance-server on http://127.0.0.1:8080/ with the default scene
+# (the default figure) and the viewer at /. Scenes are kept in ./stance-data. Extra arguments go
+# to stance-server (try --help).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-./scripts/install-deps.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTANCE_BUILD_TESTS=OFF \
-  -DSTANCE_BUILD_BENCH=OFF >/dev/null
-cmake --build build --target stance-server stance-demo stance-figure
-./scripts/build-web.sh
+./scripts/build.sh
 exec ./build/server/stance-server --static-dir clients/web/dist --data-dir stance-data "$@"

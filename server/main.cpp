@@ -90,6 +90,10 @@ int main(int argc, char** argv) {
                  "wall-clock cap per solve, s; a solve it cuts short is continued in passes")
       ->check(within(1e-4, 10.0))
       ->capture_default_str();
+  app.add_option("--tick-hz", scenes.tick_hz,
+                 "frames per second of a scene whose clock plays (its clock advances each tick)")
+      ->check(within(1, 1000))
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();

@@ -56,6 +56,9 @@ set_tests_properties(load.rejects_a_bad_rate PROPERTIES PASS_REGULAR_EXPRESSION 
 add_test(NAME load.reports_an_unreachable_server COMMAND stance-load --url ws://127.0.0.1:1/ws -d 1)
 set_tests_properties(load.reports_an_unreachable_server PROPERTIES
   PASS_REGULAR_EXPRESSION "stance-load: connecting to ws://127.0.0.1:1/ws: connect: ")
+# The container image builds as the run command does (no Docker engine here: its files are checked).
+add_test(NAME docker.image_builds_as_run_does
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/docker/check_image.py ${PROJECT_SOURCE_DIR})
 if(STANCE_BUILD_BENCH)
   # Benchmarks run briefly so they cannot rot; their timings are read from scripts/bench.sh.
   add_test(NAME bench.kinematics_runs COMMAND stance_bench_kinematics --benchmark_min_time=0.01)

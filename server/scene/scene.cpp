@@ -115,6 +115,9 @@ json frame_json(const Scene& scene, const FrameFields& fields) {
     f["solve"] = {{"status", to_string(r.solve.status)},
                   {"iterations", r.solve.iterations},
                   {"outer_iterations", r.balance_iterations},
+                  {"restart", !r.restarted     ? "none"
+                              : r.restart_kept ? "kept"
+                                               : "discarded"},
                   {"energy", r.solve.energy},
                   {"micros", r.solve.seconds * 1e6}};
   }

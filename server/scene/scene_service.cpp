@@ -579,6 +579,10 @@ struct SceneService::Impl {
     s.min_interval = 1.0 / hz;
     if (const json* f = io::member(params, "fields")) {
       if (!f->is_array()) throw FieldError("fields", "expected an array of field names");
+      constexpr std::size_t kFieldNames = 7;
+      if (f->size() > kFieldNames) {
+        throw FieldError("fields", "at most " + std::to_string(kFieldNames) + " distinct names");
+      }
       s.fields = FrameFields{false, false, false, false, false, false, false};
       for (std::size_t i = 0; i < f->size(); ++i) {
         const std::string field = "fields[" + std::to_string(i) + "]";
@@ -596,6 +600,7 @@ struct SceneService::Impl {
                                       "' (root, q, com, balance, support_polygon, solve, "
                                       "segments)");
         }
+        if (*flag) throw FieldError(field, "'" + name + "' named twice");
         *flag = true;
       }
     }

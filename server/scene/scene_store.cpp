@@ -3,10 +3,13 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+
+#include <spdlog/spdlog.h>
 
 namespace stance {
 namespace fs = std::filesystem;
@@ -60,8 +63,37 @@ SceneStore::~SceneStore() {
 
 void SceneStore::open_journal() {
   const fs::path path = dir_ / "journal.jsonl";
-  journal_fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  journal_fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (journal_fd_ < 0) fail("cannot open", path, errno);
+  cut_torn_tail(path);
+}
+
+// A record torn by a crash mid-write (bytes after the last newline) is cut off before anything is
+// appended: glued to it, the next record would not parse and recovery would skip an edit that
+// was acknowledged.
+void SceneStore::cut_torn_tail(const fs::path& path) {
+  const off_t size = ::lseek(journal_fd_, 0, SEEK_END);
+  if (size < 0) fail("cannot read", path, errno);
+  off_t end = size;  // one past the last newline, once found
+  char chunk[4096];
+  while (end > 0) {
+    const off_t from = std::max<off_t>(0, end - static_cast<off_t>(sizeof chunk));
+    const ssize_t n = ::pread(journal_fd_, chunk, static_cast<std::size_t>(end - from), from);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("cannot read", path, errno);
+    }
+    const char* nl = static_cast<const char*>(::memrchr(chunk, '\n', static_cast<std::size_t>(n)));
+    if (nl != nullptr) {
+      end = from + (nl - chunk) + 1;
+      break;
+    }
+    end = from;
+  }
+  if (end == size) return;
+  if (::ftruncate(journal_fd_, end) != 0 || ::fdatasync(journal_fd_) != 0) {
+    fail("cannot cut the torn record off", path, errno);
+  }
 }
 
 void SceneStore::append(const nlohmann::json& state, bool sync) {
@@ -79,7 +111,15 @@ void SceneStore::append(const nlohmann::json& state, bool sync) {
     }
     throw;
   }
-  if (++records_ >= compact_every) snapshot(state);
+  if (++records_ >= compact_every) {
+    // The edit is stored (its line is in the journal); a compaction that fails leaves the journal
+    // as it was and is tried again at the next record, so it must not fail the edit.
+    try {
+      snapshot(state);
+    } catch (const StorageError& err) {
+      spdlog::warn("{}: compaction failed, kept the journal: {}", dir_.string(), err.what());
+    }
+  }
 }
 
 void SceneStore::snapshot(const nlohmann::json& state) {

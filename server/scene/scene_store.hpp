@@ -3,9 +3,10 @@
 /// some revision, replaced atomically: temp file, fsync, rename, fsync of the directory) and
 /// `journal.jsonl` (one line per accepted edit since that snapshot, each the whole state after the
 /// edit). Recovery takes the snapshot and the last complete journal line; a torn last line (a
-/// crash mid-write) is ignored, and a failed append is cut off again so the journal never holds
-/// garbage before a good line. Records are whole states rather than commands so that recovery
-/// never re-runs a solve (whose result could depend on a time cap) and is exact.
+/// crash mid-write) is ignored and cut off when the store is opened again, and a failed append
+/// is cut off at once, so the journal never holds garbage before a good line. Records are whole
+/// states rather than commands so that recovery never re-runs a solve (whose result could depend on
+/// a time cap) and is exact.
 
 #include <cstdint>
 #include <filesystem>
@@ -26,7 +27,8 @@ class StorageError : public std::runtime_error {
 
 class SceneStore {
  public:
-  /// A store in `dir` (created with its parents when missing). Throws StorageError.
+  /// A store in `dir` (created with its parents when missing); a torn last journal record is cut
+  /// off. Throws StorageError.
   explicit SceneStore(std::filesystem::path dir);
   ~SceneStore();
   SceneStore(const SceneStore&) = delete;
@@ -34,7 +36,8 @@ class SceneStore {
 
   /// Appends `state` (one JSON line); with `sync`, fdatasync before returning. Throws
   /// StorageError, leaving the journal as it was. Compacts into a new snapshot every
-  /// `compact_every` records.
+  /// `compact_every` records (a compaction that fails is logged and tried again at the next
+  /// record: the edit is stored all the same).
   void append(const nlohmann::json& state, bool sync);
   /// Replaces the snapshot with `state` atomically and empties the journal.
   void snapshot(const nlohmann::json& state);
@@ -56,6 +59,7 @@ class SceneStore {
 
  private:
   void open_journal();
+  void cut_torn_tail(const std::filesystem::path& path);
   std::filesystem::path dir_;
   int journal_fd_ = -1;
   std::size_t records_ = 0;

@@ -25,6 +25,7 @@ import json
 import logging
 import numbers
 import os
+import select
 import socket
 import struct
 import threading
@@ -471,7 +472,7 @@ class Client:
             self._raise_if_closed()
             self._pending[req_id] = pending
         try:
-            self._send(text)
+            self._send(text, wait, f"request {method}")
             if not pending.event.wait(wait):
                 raise StanceTimeout(f"response to {method}", wait)
         finally:
@@ -488,7 +489,8 @@ class Client:
         """Sends a notification (no ``id``): the server answers nothing, not even an error."""
         with self._lock:
             self._raise_if_closed()
-        self._send(self._encode({"jsonrpc": "2.0", "method": method, "params": dict(params or {})}))
+        self._send(self._encode({"jsonrpc": "2.0", "method": method, "params": dict(params or {})}),
+                   self.timeout, f"notification {method}")
 
     def next_notification(self, method: Optional[str] = None,
                           timeout: Optional[float] = None) -> Notification:
@@ -1079,7 +1081,17 @@ class Client:
         except ValueError as e:
             raise ValueError(f"{message.get('method')}: params are not JSON: {e}") from None
 
-    def _send(self, text: str) -> None:
+    def _send(self, text: str, timeout: float, what: str) -> None:
+        """Sends one message. A server that stops reading fills the socket's buffers and would
+        block the send for ever: the send waits at most `timeout` s for room in them (a message
+        larger than the room left can still wait while the server reads the rest)."""
+        sock = self._ws.sock
+        if sock is not None:
+            poller = select.poll()
+            poller.register(sock, select.POLLOUT)
+            if not poller.poll(max(0, int(timeout * 1000))):
+                raise StanceTimeout(f"room to send the {what} (the server is not reading)",
+                                    timeout)
         try:
             self._ws.send(text)
         except (OSError, websocket.WebSocketException) as e:

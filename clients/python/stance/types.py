@@ -93,6 +93,9 @@ class SolveInfo:
     outer_iterations: int  #: balance loop iterations
     energy: float  #: final weighted constraint energy
     micros: float  #: wall time of the solve, microseconds
+    #: a solve stuck with a behaviour unmet is tried again from rest: "none" (not tried),
+    #: "kept" (the retry at least halved the energy) or "discarded" (the first try stands)
+    restart: str = "none"
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> "SolveInfo":
@@ -102,6 +105,7 @@ class SolveInfo:
             int(d["outer_iterations"]),
             float(d["energy"]),
             float(d["micros"]),
+            str(d.get("restart", "none")),
         )
 
 

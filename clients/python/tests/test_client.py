@@ -250,6 +250,24 @@ def test_timeout_then_late_answer_is_dropped():
         assert s.is_open
 
 
+def test_a_server_that_stops_reading_times_a_send_out():
+    stop = threading.Event()
+
+    def stalled(conn, msg):
+        stop.wait(30)  # the connection's thread stops reading: the socket's buffers fill
+
+    with FakeServer(stalled) as server, stance.connect(server.url, timeout=0.3) as s:
+        payload = "x" * 65536
+        start = time.monotonic()
+        with pytest.raises(stance.StanceTimeout) as e:
+            for _ in range(2000):  # far more than loopback's buffers hold
+                s.notify("goal.move", {"pad": payload})
+        elapsed = time.monotonic() - start
+        stop.set()
+        assert "not reading" in e.value.what and e.value.timeout == 0.3
+        assert elapsed < 20
+
+
 def test_default_timeout_applies_to_typed_methods():
     with FakeServer(lambda conn, msg: None) as server, stance.connect(server.url, timeout=0.2) as s:
         with pytest.raises(stance.StanceTimeout):
@@ -338,8 +356,8 @@ FRAME = {
     "com": [0.0, 0.98, 0.01],
     "balance": {"point": [0, 0, 0], "inside": True, "margin": 0.05, "error": 1e-4},
     "support_polygon": [[0.1, 0, 0], [-0.1, 0, 0], [0, 0, 0.2]],
-    "solve": {"status": "converged", "iterations": 2, "outer_iterations": 1, "energy": 1e-9,
-              "micros": 150.0},
+    "solve": {"status": "converged", "iterations": 2, "outer_iterations": 1,
+              "restart": "kept", "energy": 1e-9, "micros": 150.0},
 }
 
 
@@ -392,6 +410,7 @@ def test_frame_fields_are_parsed():
     assert f.balance.inside and f.balance.margin == 0.05
     assert f.support_polygon[2] == (0.0, 0.0, 0.2)
     assert f.solve.status == "converged" and f.solve.iterations == 2
+    assert f.solve.restart == "kept"
     assert f.segments is None
 
 

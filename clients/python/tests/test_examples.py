@@ -156,9 +156,8 @@ def read_bvh(text: str) -> Tuple[int, float, List[List[float]], int]:
 def test_timeline_and_bvh(live_server, rest, tmp_path):
     with live_server.connect() as s:
         missing = [m for m in TIMELINE_METHODS if not s.supports(m)]
-    if missing:
-        pytest.skip(f"the server does not have {', '.join(missing)} yet "
-                    f"(server.hello capabilities.methods)")
+    assert not missing, (f"the server does not offer {', '.join(missing)} "
+                         f"(server.hello capabilities.methods)")
     out = tmp_path / "reach-and-step.bvh"
     proc, summary = run_example(live_server, "timeline_bvh.py", "--output", str(out))
     assert proc.returncode == 0, explain(proc, live_server)

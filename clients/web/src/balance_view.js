@@ -44,7 +44,7 @@ export class BalanceView {
     const crossGeometry = new THREE.BufferGeometry();
     crossGeometry.setAttribute('position', new THREE.Float32BufferAttribute(crossPoints, 3));
     this.balancePoint = new THREE.LineSegments(crossGeometry,
-                                               new THREE.LineBasicMaterial({color: 0xf2f2f2}));
+                                               new THREE.LineBasicMaterial({color: kBalancedColor}));
     this.balancePoint.position.y = 0.004;
 
     // support polygon: an outline and a translucent fill
@@ -69,7 +69,8 @@ export class BalanceView {
     this.balanced = balanced;
     const color = balanced ? kBalancedColor : kUnbalancedColor;
     for (const m of [this.comMaterial, this.plumbMaterial, this.projection.material,
-                     this.polygonLine.material, this.polygonFill.material]) {
+                     this.balancePoint.material, this.polygonLine.material,
+                     this.polygonFill.material]) {
       m.color.copy(color);
     }
     if (frame.com) {

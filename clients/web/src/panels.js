@@ -201,6 +201,7 @@ export class SolveReport {
         <dt>Status</dt><dd data-k="status">—</dd>
         <dt>Iterations</dt><dd data-k="iterations">—</dd>
         <dt>Balance loops</dt><dd data-k="outer">—</dd>
+        <dt>Restart from rest</dt><dd data-k="restart">—</dd>
         <dt>Time</dt><dd data-k="micros">—</dd>
         <dt>Energy</dt><dd data-k="energy">—</dd>
         <dt>Margin</dt><dd data-k="margin">—</dd>
@@ -219,6 +220,8 @@ export class SolveReport {
       f.status.className = s.status === 'converged' ? 'ok' : s.status === 'minimum' ? 'warn' : 'bad';
       f.iterations.textContent = String(s.iterations);
       f.outer.textContent = String(s.outer_iterations);
+      f.restart.textContent = s.restart ?? '—';
+      f.restart.className = s.restart === 'kept' ? 'warn' : '';
       f.micros.textContent = `${fmt(s.micros, 0)} µs`;
       f.energy.textContent = Number.isFinite(s.energy) ? s.energy.toExponential(2) : '—';
     }

@@ -360,9 +360,12 @@ async function main() {
     const colour = await page.evaluate(() => ({
       inside: window.stance.session.frame.balance.inside,
       com: window.stance.balanceView.comMaterial.color.getHexString(),
-      polygon: window.stance.balanceView.polygonLine.material.color.getHexString()}));
-    check(colour.inside && colour.com === '3fbf6f' && colour.polygon === '3fbf6f',
-          'balanced figure: centre of mass and support polygon drawn green', JSON.stringify(colour));
+      polygon: window.stance.balanceView.polygonLine.material.color.getHexString(),
+      point: window.stance.balanceView.balancePoint.material.color.getHexString()}));
+    check(colour.inside && colour.com === '3fbf6f' && colour.polygon === '3fbf6f' &&
+          colour.point === '3fbf6f',
+          'balanced figure: centre of mass, support polygon and balance point drawn green',
+          JSON.stringify(colour));
     const camAfter = await page.evaluate(() => window.stance.cameraPose());
     check(dist3(camBefore.position, camAfter.position) < 1e-6, 'camera did not orbit during the drag');
 
@@ -393,6 +396,18 @@ async function main() {
     const stats = imageStats(decodePng(fs.readFileSync(canvasShot)));
     check(stats.colors > 40 && stats.nonDominant > 0.02, 'screenshot of the 3D view is not blank',
           `${stats.colors} colours, ${(stats.nonDominant * 100).toFixed(1)} % not background; ${shot}`);
+    // ---- the balance point moved beyond the toes: the figure is drawn unbalanced (red) ----
+    await rpc('manipulate.move_com', {scene: 'default', delta: [0, 0, 0.35]});
+    await waitFor('an unbalanced frame', () => page.evaluate(
+        () => window.stance.session.frame.balance.inside === false), 5000);
+    const red = await page.evaluate(() => ({
+      com: window.stance.balanceView.comMaterial.color.getHexString(),
+      polygon: window.stance.balanceView.polygonLine.material.color.getHexString(),
+      point: window.stance.balanceView.balancePoint.material.color.getHexString()}));
+    check(red.com === 'e0533d' && red.polygon === 'e0533d' && red.point === 'e0533d',
+          'unbalanced figure: centre of mass, support polygon and balance point drawn red',
+          JSON.stringify(red));
+    await rpc('scene.undo', {scene: 'default'});
     // ---- timeline: an action from the drag, played after a reset ----
     const caps = await page.evaluate(
         () => window.stance.conn.hello.capabilities.methods);

@@ -78,6 +78,10 @@ TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
   Json many = Json::array();
   for (int i = 0; i < 1000; ++i) many.push_back("chest");
   EXPECT_EQ(a.error("pose.get", {{"scene", "default"}, {"sites", many}}), -32602);
+  Json fields = Json::array();
+  for (int i = 0; i < 100000; ++i) fields.push_back("q");
+  EXPECT_EQ(a.error("frames.subscribe", {{"scene", "default"}, {"fields", fields}}), -32602);
+  EXPECT_EQ(a.error("frames.subscribe", {{"scene", "default"}, {"fields", {"q", "q"}}}), -32602);
   EXPECT_EQ(a.error("scene.get", {{"scene", "nowhere"}}), -32001);
   EXPECT_EQ(a.error("teleport", {{"scene", "default"}}), -32601);
   // Nothing changed, and another client is served as before.
@@ -89,11 +93,11 @@ TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
 
 TEST_F(ServerProcessTest, ABadFlagIsRefusedByNameAndTheServerDoesNotStart) {
   const std::vector<std::vector<std::string>> bad = {
-      {"--solve-time-cap", "0"},     {"--solve-time-cap", "nan"}, {"--solve-time-cap", "11"},
-      {"--idle-timeout", "nan"},     {"--idle-timeout", "-5"},    {"--max-message", "-1"},
-      {"--solver-threads", "0"},     {"--threads", "0"},          {"--rate-limit", "inf"},
-      {"--max-scenes", "0"},         {"--port", "70000"},         {"--log-level", "loud"},
-      {"--max-queued-bytes", "1e13"}};
+      {"--solve-time-cap", "0"}, {"--solve-time-cap", "nan"}, {"--solve-time-cap", "11"},
+      {"--idle-timeout", "nan"}, {"--idle-timeout", "-5"},    {"--max-message", "-1"},
+      {"--solver-threads", "0"}, {"--threads", "0"},          {"--rate-limit", "inf"},
+      {"--max-scenes", "0"},     {"--port", "70000"},         {"--log-level", "loud"},
+      {"--tick-hz", "0"},        {"--tick-hz", "nan"},        {"--max-queued-bytes", "1e13"}};
   for (const auto& flag : bad) {
     const test::ProgramExit run = test::run_program(
         {STANCE_SERVER_BINARY, "--port", "0", "--data-dir", dir.string(), flag[0], flag[1]});

@@ -25,6 +25,7 @@ std::string server_frame(const std::string& scene, std::uint64_t seq, std::uint6
        {{"status", "converged"},
         {"iterations", 3},
         {"outer_iterations", 1},
+        {"restart", "none"},
         {"energy", 1.5e-9},
         {"micros", 41.25}}}};
   const std::string text = body.dump();

@@ -1,5 +1,9 @@
 #include "scene/scene_state.hpp"
 
+#include <random>
+#include <set>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "behavior/manipulations.hpp"
@@ -84,6 +88,37 @@ TEST(SceneState, ABehaviourPatchIsAllOrNothing) {
   EXPECT_TRUE(b.torso_hold);
   EXPECT_EQ(b.balance.mode, BalanceMode::kFloat);
   EXPECT_DOUBLE_EQ(b.balance.weight, 0.2);
+}
+
+// A frame's solve report says whether the solve was tried again from rest: from contorted
+// postures (random within the limits) the standing behaviours' solve can stick, and the retry
+// from rest is what the frame then shows.
+TEST(Frame, SaysWhetherTheSolveWasTriedAgainFromRest) {
+  const auto figure = scene_figure(HumanParameters{});
+  const Model& model = figure->model;
+  Scene scene("test", figure, initial_state(*figure, "test"));
+  apply_posture(model, scene.state.posture, scene.data);
+  const Data rest = scene.data;
+  SolverOptions options;
+  options.max_seconds = 5.0;  // the retry runs in what the first try leaves: no build reaches it
+  std::mt19937_64 rng(0x5eed0003);
+  std::set<std::string> seen;
+  for (int k = 0; k < 30; ++k) {
+    scene.data = rest;
+    for (int i = 0; i < model.ndofs(); ++i) {
+      scene.data.q[i] =
+          std::uniform_real_distribution<double>(model.dof_lower[i], model.dof_upper[i])(rng);
+    }
+    scene.report = solve_scene(*figure, scene.state, scene.data, options);
+    const std::string restart = frame_json(scene, FrameFields{})["solve"]["restart"];
+    EXPECT_EQ(restart, !scene.report.restarted     ? "none"
+                       : scene.report.restart_kept ? "kept"
+                                                   : "discarded")
+        << k;
+    seen.insert(restart);
+  }
+  EXPECT_EQ(seen.count("none"), 1u);
+  EXPECT_EQ(seen.count("kept"), 1u);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "scene/scene_store.hpp"
 
 #include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -35,6 +36,49 @@ TEST_F(StoreTest, ATornLineIsSkippedAndTheNextAppendIsClean) {
     torn << R"({"rev":2,"x":)";
   }
   EXPECT_EQ((*SceneStore::load(dir))["x"], "a");
+  // The server restarts on this journal and acknowledges the next edit: it must be recovered.
+  {
+    SceneStore store(dir);
+    store.append(json{{"rev", 2}, {"x", "b"}}, true);
+  }
+  EXPECT_EQ((*SceneStore::load(dir))["x"], "b");
+  std::ifstream journal(dir / "journal.jsonl");
+  std::string first, second, third;
+  std::getline(journal, first);
+  std::getline(journal, second);
+  EXPECT_EQ(json::parse(first)["x"], "a");
+  EXPECT_EQ(json::parse(second)["x"], "b");
+  EXPECT_FALSE(std::getline(journal, third));
+}
+
+TEST_F(StoreTest, AJournalThatIsAllOneTornRecordIsEmptiedBeforeTheNextAppend) {
+  fs::create_directories(dir);
+  {
+    std::ofstream torn(dir / "journal.jsonl");
+    torn << std::string(10000, 'x');  // longer than one read chunk, no newline
+  }
+  {
+    SceneStore store(dir);
+    store.append(json{{"rev", 1}, {"x", "a"}}, true);
+  }
+  EXPECT_EQ((*SceneStore::load(dir))["x"], "a");
+  EXPECT_LT(fs::file_size(dir / "journal.jsonl"), 100u);
+}
+
+// A compaction (snapshot) that fails after the edit's journal line was synced does not fail the
+// edit: the edit is stored, and recovered.
+TEST_F(StoreTest, AFailedCompactionDoesNotFailAStoredEdit) {
+  SceneStore store(dir);
+  for (std::size_t i = 1; i < SceneStore::compact_every; ++i) store.append(json{{"rev", i}}, false);
+  // The snapshot's temporary file cannot be created: a directory stands in its place.
+  fs::create_directories(dir / "snapshot.json.tmp" / "blocker");
+  EXPECT_NO_THROW(store.append(json{{"rev", SceneStore::compact_every}}, true));
+  EXPECT_EQ((*SceneStore::load(dir))["rev"], SceneStore::compact_every);
+  EXPECT_EQ(store.records(), SceneStore::compact_every);  // compaction still due
+  fs::remove_all(dir / "snapshot.json.tmp");
+  store.append(json{{"rev", SceneStore::compact_every + 1}}, true);
+  EXPECT_EQ(store.records(), 0u);  // compacted at the next record
+  EXPECT_EQ((*SceneStore::load(dir))["rev"], SceneStore::compact_every + 1);
 }
 
 TEST_F(StoreTest, CompactionKeepsTheLatestStateAndEmptiesTheJournal) {
