@@ -10,10 +10,13 @@
 /// frame_at(t) (held until the next frame); from one second (frame_rate frames) after the last
 /// action's end frame on, the posture is that of that frame, so that a seek far past the end does
 /// not simulate the idle time in between. Solves are capped by iterations, not by wall time
-/// (PlaybackOptions::solver.max_seconds is raised far beyond them), so the load of the machine
-/// cannot change a result. Every `checkpoint_interval` frames the whole state (Data, Behaviors,
-/// captured starts) is kept, so a seek simulates at most that many frames from the nearest one;
-/// an edit drops the checkpoints from the first frame the edited actions touch onwards.
+/// (PlaybackOptions::solver.max_seconds is raised to 1 s, a thousand times what a frame's solve
+/// takes), so the load of the machine does not change a result: only a frame whose solve was
+/// stalled for most of a second (and so cut short, or denied the retry from rest that a stuck
+/// solve gets within what is left of the cap) could come out differently. Every
+/// `checkpoint_interval` frames the whole state (Data, Behaviors, captured starts) is kept, so a
+/// seek simulates at most that many frames from the nearest one; an edit drops the checkpoints from
+/// the first frame the edited actions touch onwards.
 ///
 /// How an action acts (paper §6: each action has its own constraints, its goal interpolated from
 /// the value captured at its start; the passive behaviours keep running):

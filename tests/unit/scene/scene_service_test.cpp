@@ -13,6 +13,9 @@
 
 #include "fake_peer.hpp"
 #include "net/rpc.hpp"
+#include "scene/scene.hpp"
+#include "support/bvh_reader.hpp"
+#include "timeline/playback.hpp"
 
 namespace stance {
 namespace {
@@ -674,6 +677,34 @@ TEST_F(SceneServiceTest, MacrosMakeEditableActionsAndTheSceneExportsBvh) {
   EXPECT_NE(text.find("Frame Time: 0.1"), std::string::npos);
   EXPECT_EQ(error_code(c.call("scene.export", {{"scene", "default"}, {"format", "fbx"}})),
             rpc::code::kInvalidParams);
+
+  // The export is the timeline played from the scene's posture: read back with the tests' own
+  // BVH reader (not the exporter's code), every joint is within 1 mm of the solver's frame at
+  // that time, and the motion is the step (the right ankle ends 0.3 m further forward).
+  json state = c.result("scene.get", {{"scene", "default"}});
+  for (const char* key : {"id", "frame", "undo", "redo"}) state.erase(key);
+  const auto figure = scene_figure(HumanParameters{});
+  const Model& model = figure->model;
+  const SceneState played = state_from_json(model, state);
+  Data base(model);
+  apply_posture(model, played.posture, base);
+  Playback playback(model, base, played.behaviors);
+  const testing::Bvh read = testing::parse_bvh(text);
+  ASSERT_EQ(read.frames, 21);
+  const int ankle = model.joint_id("ankle_right");
+  double worst = 0.0;
+  Vec3 ankle_first, ankle_last;
+  for (int f = 0; f < read.frames; ++f) {
+    const Data& solved = evaluate(playback, played.timeline, f / 10.0).data;
+    const testing::BvhPose pose = testing::pose_bvh(read, f);
+    for (int j = 0; j < model.njoints(); ++j) {
+      const Vec3 p = pose.p[read.node(model.joint_names[j])];
+      worst = std::max(worst, (p - solved.p_WJ[j]).norm());
+      if (j == ankle) (f == 0 ? ankle_first : ankle_last) = p;
+    }
+  }
+  EXPECT_LE(worst, 1e-3);
+  EXPECT_NEAR(ankle_last.z() - ankle_first.z(), 0.3, 0.01);
 }
 
 }  // namespace

@@ -64,6 +64,21 @@ class PlaybackTest : public ::testing::Test {
     heel.end = 2.2;
     heel.target.angle = 0.25;
     add_action(tl, model_, heel);
+    Action elbow;  // a generic constraint
+    elbow.kind = ActionKind::kConstraint;
+    elbow.goal.kind = ConstraintKind::kDofValue;
+    elbow.goal.dof = "elbow_left.flexion";
+    elbow.start = 0.2;
+    elbow.end = 1.4;
+    elbow.target.value = 0.9;
+    add_action(tl, model_, elbow);
+    Action foot;  // the dominant foot: the root is handed to the other one
+    foot.kind = ActionKind::kMoveFoot;
+    foot.foot = Foot::kLeft;
+    foot.start = 1.6;
+    foot.end = 1.95;
+    foot.target.position = base_.feet[0].ball + Vec3(0.03, 0.0, 0.05);
+    add_action(tl, model_, foot);
     Action pelvis;
     pelvis.kind = ActionKind::kRotatePelvis;
     pelvis.start = 2.0;
@@ -285,6 +300,40 @@ TEST_F(PlaybackTest, OverlappingBehaviourActionsBlendByTheirWeights) {
   const Vec3 expected = 0.25 * *a.target.position + 0.75 * *b.target.position;
   EXPECT_NEAR(f.behaviors.balance.point.x(), expected.x(), 1e-12);
   EXPECT_NEAR(f.behaviors.balance.point.z(), expected.z(), 1e-12);
+}
+
+// Weight functions shape the motion where actions share a behaviour: a forward bend whose weight
+// decreases and a lateral one whose weight increases over the same second hand the torso over
+// from the one to the other (with constant weights it would end halfway between them).
+TEST_F(PlaybackTest, WeightFunctionsHandOneBendOverToAnother) {
+  Timeline tl;
+  tl.settings.cross_fade = false;
+  Action forward;
+  forward.kind = ActionKind::kBendTorso;
+  forward.start = 0.0;
+  forward.end = 1.0;
+  forward.target.bend = SpineBend{0.4, 0.0, 0.0};
+  forward.weight.kind = WeightKind::kDecrease;
+  add_action(tl, model_, forward);
+  Action lateral = forward;
+  lateral.target.bend = SpineBend{0.0, 0.3, 0.0};
+  lateral.weight.kind = WeightKind::kIncrease;
+  add_action(tl, model_, lateral);
+  Playback pb(model_, rest_, base_);
+  for (double u : {0.25, 0.5, 0.75, 1.0}) {
+    const TimelineFrame& f = evaluate(pb, tl, u);
+    const double s = evaluate_profile(forward.profile, u);
+    const double wf = evaluate_weight(forward.weight, u), wl = evaluate_weight(lateral.weight, u);
+    EXPECT_NEAR(f.behaviors.bend.forward, wf * s * 0.4 / (wf + wl), 1e-12) << u;
+    EXPECT_NEAR(f.behaviors.bend.lateral, wl * s * 0.3 / (wf + wl), 1e-12) << u;
+    EXPECT_NEAR(f.report.bend.achieved.forward, f.behaviors.bend.forward, 1e-6) << u;
+    EXPECT_NEAR(f.report.bend.achieved.lateral, f.behaviors.bend.lateral, 1e-6) << u;
+  }
+  // At the end the lateral bend has it all; halfway the forward one still leads.
+  EXPECT_NEAR(evaluate(pb, tl, 1.0).behaviors.bend.forward, 0.0, 1e-12);
+  EXPECT_NEAR(evaluate(pb, tl, 1.0).behaviors.bend.lateral, 0.3, 1e-12);
+  EXPECT_GT(evaluate(pb, tl, 0.25).behaviors.bend.forward,
+            evaluate(pb, tl, 0.25).behaviors.bend.lateral);
 }
 
 TEST_F(PlaybackTest, MovingTheDominantFootHandsTheRootToTheOther) {
