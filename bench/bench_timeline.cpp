@@ -133,7 +133,7 @@ void BM_TimelinePlayFrame(benchmark::State& state) {
   std::vector<double> micros, cpu;
   micros.reserve(1 << 18);
   cpu.reserve(1 << 18);
-  long converged = 0, solved = 0;
+  long converged = 0, solved = 0, restarted = 0;
   double worst_balance = 0.0;
   std::size_t most_active = 0;
   for (auto _ : state) {
@@ -151,6 +151,7 @@ void BM_TimelinePlayFrame(benchmark::State& state) {
       }
       ++solved;
       converged += f.report.solve.status == SolveStatus::kConverged ? 1 : 0;
+      restarted += f.report.restarted ? 1 : 0;
       worst_balance = std::max(worst_balance, f.report.balance_error);
       most_active = std::max(most_active, f.active.size());
     }
@@ -166,6 +167,8 @@ void BM_TimelinePlayFrame(benchmark::State& state) {
   state.counters["converged_fraction"] =
       static_cast<double>(converged) / static_cast<double>(solved);
   state.counters["max_balance_error_mm"] = worst_balance * 1e3;
+  state.counters["restarted_fraction"] =
+      static_cast<double>(restarted) / static_cast<double>(solved);
 }
 BENCHMARK(BM_TimelinePlayFrame)->Unit(benchmark::kMillisecond);
 

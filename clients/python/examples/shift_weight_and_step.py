@@ -55,7 +55,7 @@ def main(args: Any) -> Dict[str, Any]:
         steps.append(report("lift the right heel",
                             s.manipulate_raise_heel(scene, "right", args.heel)))
         # Straight forward: the sole keeps the heading it has (a free heading could twist it).
-        heading = s.behavior_get(scene)["feet"]["right"]["heading"]
+        heading = s.behavior_get(scene).feet["right"].heading
         steps.append(report(f"right foot {args.step:.2f} m forward",
                             s.manipulate_move_foot(scene, "right", delta=(0, 0, args.step),
                                                    heading=heading)))

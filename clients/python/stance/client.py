@@ -56,6 +56,7 @@ from .errors import (
     error_from_response,
 )
 from .types import (
+    Behaviors,
     ClockAnswer,
     Constraint,
     ConstraintEdit,
@@ -66,6 +67,7 @@ from .types import (
     Hello,
     Pose,
     SceneInfo,
+    SceneState,
     Timeline,
     TimelineEdit,
 )
@@ -554,10 +556,11 @@ class Client:
         """``scene.delete``: deletes the scene and its stored history; returns its id."""
         return str(self.call("scene.delete", {"scene": scene}, timeout=timeout)["deleted"])
 
-    def scene_get(self, scene: str, *, timeout: Optional[float] = None) -> Dict[str, Any]:
-        """``scene.get``: the whole state ``{id, name, rev, figure, posture, behaviors,
-        constraints, next_constraint_id, undo, redo, frame}`` as a dict."""
-        return dict(self.call("scene.get", {"scene": scene}, timeout=timeout))
+    def scene_get(self, scene: str, *, timeout: Optional[float] = None) -> SceneState:
+        """``scene.get``: the whole state (id, name, rev, figure parameters, posture, behaviours,
+        constraints, next_constraint_id, timeline, undo and redo counts) and the current frame;
+        the message itself is in ``raw``."""
+        return SceneState.from_json(self.call("scene.get", {"scene": scene}, timeout=timeout))
 
     def scene_undo(self, scene: str, *, rev: Optional[int] = None,
                    timeout: Optional[float] = None) -> Edit:
@@ -708,16 +711,17 @@ class Client:
 
     # ---- behaviours -------------------------------------------------------------------------
 
-    def behavior_get(self, scene: str, *, timeout: Optional[float] = None) -> Dict[str, Any]:
-        """``behavior.get``: ``{dominant_foot, feet, balance, pelvis_hold, pelvis_orientation,
-        torso_hold, torso_orientation, head_hold, head_orientation, bend, weights}``."""
-        return dict(self.call("behavior.get", {"scene": scene}, timeout=timeout))
+    def behavior_get(self, scene: str, *, timeout: Optional[float] = None) -> Behaviors:
+        """``behavior.get``: the behaviours (dominant_foot, feet, balance, pelvis/torso/head
+        holds and orientations, bend, weights); e.g. the right foot's heading is
+        ``behavior_get(scene).feet["right"].heading``."""
+        return Behaviors.from_json(self.call("behavior.get", {"scene": scene}, timeout=timeout))
 
     def behavior_set(self, scene: str, *, rev: Optional[int] = None,
                      timeout: Optional[float] = None, **fields: Any) -> Edit:
         """``behavior.set``: changes any behaviour fields, e.g.
         ``behavior_set(scene, balance={"mode": "float"}, head_hold=True)``; ``data`` holds the
-        behaviours after the edit."""
+        behaviours after the edit (``Behaviors.from_json(edit.data)`` types them)."""
         return self._edit("behavior.set", scene, rev, fields, timeout)
 
     # ---- manipulations (each answers with the solved frame) ---------------------------------

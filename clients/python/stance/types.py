@@ -24,6 +24,13 @@ __all__ = [
     "Constraint",
     "ConstraintEdit",
     "SceneInfo",
+    "FootGoal",
+    "BalanceSettings",
+    "Bend",
+    "BehaviorWeights",
+    "Behaviors",
+    "Posture",
+    "SceneState",
     "Figure",
     "Hello",
     "Action",
@@ -176,7 +183,8 @@ class Edit:
     """The answer to an accepted edit: the scene's new revision and the solved frame.
 
     ``data`` holds the method-specific rest of the answer (e.g. the behaviours for
-    ``behavior.set``, ``removed`` for ``constraint.remove``).
+    ``behavior.set``, read with ``Behaviors.from_json(edit.data)``; ``removed`` for
+    ``constraint.remove``).
     """
 
     rev: int
@@ -250,6 +258,137 @@ class SceneInfo:
     id: str
     name: str
     rev: Optional[int] = None  #: only from scene.create
+
+
+@dataclass(frozen=True)
+class FootGoal:
+    """Where the foot behaviour holds one foot (``behaviors.feet.left`` / ``.right``)."""
+
+    position: Vec3  #: the ball of the foot (the ``<side>_ball`` site), m, world
+    heading: float  #: rotation about +Y from facing +Z, rad
+    heading_free: bool  #: the sole is held flat but free to twist (the heading is not held)
+    heel_raise: float  #: heel up about the ball's lateral axis, rad (0 ... 1.2)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "FootGoal":
+        return cls(_vec3(d["position"]), float(d["heading"]), bool(d["heading_free"]),
+                   float(d["heel_raise"]))
+
+
+@dataclass(frozen=True)
+class BalanceSettings:
+    """The balance behaviour (``behaviors.balance``)."""
+
+    mode: str  #: "off", "fixed" (the COM over ``point``), "float" (between the feet by ``weight``)
+    method: str  #: "exact" (the COM's own Jacobian) or "fixed_point" (the paper's loop)
+    point: Vec3  #: fixed: the balance point on the floor, m, world
+    weight: float  #: float: 0 = all weight on the left foot ... 1 = on the right
+    hold_height: bool  #: the centre of mass is also held at ``height``
+    height: float  #: the centre of mass height goal, m
+    tolerance: float  #: fixed_point: accept when the COM moves less than this, m
+    max_outer_iterations: int  #: fixed_point: cap on solve-recompute rounds
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "BalanceSettings":
+        return cls(
+            mode=str(d["mode"]),
+            method=str(d["method"]),
+            point=_vec3(d["point"]),
+            weight=float(d["weight"]),
+            hold_height=bool(d["hold_height"]),
+            height=float(d["height"]),
+            tolerance=float(d["tolerance"]),
+            max_outer_iterations=int(d["max_outer_iterations"]),
+        )
+
+
+@dataclass(frozen=True)
+class Bend:
+    """The torso bend behaviour (``behaviors.bend``): absolute total angles, rad."""
+
+    active: bool  #: the torso is bent (the spine DOFs are set and held)
+    forward: float  #: flexion, rad
+    lateral: float  #: lateral bend, rad
+    axial: float  #: axial twist, rad
+    #: how the bend spreads over the spine: {from, to, initiator, resistor, resistance, spread,
+    #: zero_interpolation}, as the server sends it
+    distribution: Dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "Bend":
+        return cls(bool(d["active"]), float(d["forward"]), float(d["lateral"]),
+                   float(d["axial"]), dict(d.get("distribution") or {}))
+
+
+@dataclass(frozen=True)
+class BehaviorWeights:
+    """The weights of the behaviours' terms in the solve (``behaviors.weights``)."""
+
+    foot: float  #: foot position and sole orientation
+    balance: float  #: centre of mass over the balance point
+    hold: float  #: pelvis, torso and head orientation holds
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "BehaviorWeights":
+        return cls(float(d["foot"]), float(d["balance"]), float(d["hold"]))
+
+
+@dataclass(frozen=True)
+class Behaviors:
+    """The passive behaviours of a scene: ``behavior.get``'s answer, ``scene.get``'s
+    ``behaviors``, and the ``data`` of ``behavior.set``'s :class:`Edit` (read it with
+    ``Behaviors.from_json(edit.data)``). Held orientations are world rotations of the sites
+    ``pelvis_centre``, ``chest`` and ``eyes_midpoint``.
+    """
+
+    dominant_foot: str  #: "left" or "right": the foot the figure is rooted at
+    feet: Dict[str, FootGoal]  #: by foot: "left", "right"
+    balance: BalanceSettings
+    pelvis_hold: bool  #: hold the pelvis orientation
+    pelvis_orientation: Quat
+    torso_hold: bool  #: hold the chest orientation
+    torso_orientation: Quat
+    head_hold: bool  #: hold the head orientation (with the neck joints)
+    head_orientation: Quat
+    bend: Bend
+    weights: BehaviorWeights
+    raw: Dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "Behaviors":
+        return cls(
+            dominant_foot=str(d["dominant_foot"]),
+            feet={str(k): FootGoal.from_json(v) for k, v in d["feet"].items()},
+            balance=BalanceSettings.from_json(d["balance"]),
+            pelvis_hold=bool(d["pelvis_hold"]),
+            pelvis_orientation=_quat(d["pelvis_orientation"]),
+            torso_hold=bool(d["torso_hold"]),
+            torso_orientation=_quat(d["torso_orientation"]),
+            head_hold=bool(d["head_hold"]),
+            head_orientation=_quat(d["head_orientation"]),
+            bend=Bend.from_json(d["bend"]),
+            weights=BehaviorWeights.from_json(d["weights"]),
+            raw=dict(d),
+        )
+
+
+@dataclass(frozen=True)
+class Posture:
+    """A scene's stored posture (``scene.get``'s ``posture``): DOF values and where it is rooted."""
+
+    q: Tuple[float, ...]  #: DOF values in figure.describe's dof_order
+    root_site: Optional[str]  #: the site the figure is rooted at (the dominant foot's ball)
+    root_position: Vec3  #: m, world
+    root_orientation: Quat  #: world
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "Posture":
+        return cls(
+            q=tuple(float(x) for x in d.get("q") or ()),
+            root_site=d.get("root_site"),
+            root_position=_vec3(d["root_position"]),
+            root_orientation=_quat(d["root_orientation"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -417,12 +556,16 @@ class TimelineEdit:
 
 @dataclass(frozen=True)
 class Timeline:
-    """``action.list``'s answer: the actions, the settings, the picture and the duration."""
+    """A scene's timeline: ``action.list``'s answer (actions, settings, picture, duration), or
+    ``scene.get``'s ``timeline`` (actions, settings, next_id: no picture, so ``picture`` is
+    empty, and ``duration`` is the end of the last action, as the server computes it)."""
 
     actions: Tuple[Action, ...]
     settings: Dict[str, Any]  #: {frame_rate (Hz), cross_fade}
     picture: Dict[str, Any]
     duration: float  #: s
+    next_id: Optional[int] = None  #: the id the next action gets (scene.get only)
+    raw: Dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def action(self, action_id: int) -> Action:
         """The action with that id; KeyError when there is none."""
@@ -433,11 +576,56 @@ class Timeline:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> "Timeline":
+        actions = tuple(Action.from_json(a) for a in d.get("actions") or ())
+        duration = d.get("duration")
+        if duration is None:
+            duration = max([0.0] + [a.end for a in actions])
+        next_id = d.get("next_id")
         return cls(
-            actions=tuple(Action.from_json(a) for a in d.get("actions") or ()),
+            actions=actions,
             settings=dict(d.get("settings") or {}),
             picture=dict(d.get("picture") or {}),
-            duration=float(d.get("duration", 0.0)),
+            duration=float(duration),
+            next_id=None if next_id is None else int(next_id),
+            raw=dict(d),
+        )
+
+
+@dataclass(frozen=True)
+class SceneState:
+    """``scene.get``'s answer: the whole state of a scene and its current frame."""
+
+    id: str  #: scene id
+    name: str
+    rev: int
+    figure: Dict[str, Any]  #: the figure's parameters {stature (m), mass (kg), sex}
+    posture: Posture
+    behaviors: Behaviors
+    constraints: Tuple[Constraint, ...]
+    next_constraint_id: int
+    #: the actions and settings (``picture`` is empty here; ``duration`` is the last action's end)
+    timeline: Timeline
+    undo: int  #: undo steps available
+    redo: int  #: redo steps available
+    frame: Frame
+    raw: Dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "SceneState":
+        return cls(
+            id=str(d["id"]),
+            name=str(d.get("name", "")),
+            rev=int(d["rev"]),
+            figure=dict(d.get("figure") or {}),
+            posture=Posture.from_json(d["posture"]),
+            behaviors=Behaviors.from_json(d["behaviors"]),
+            constraints=tuple(Constraint.from_json(c) for c in d.get("constraints") or ()),
+            next_constraint_id=int(d.get("next_constraint_id", 0)),
+            timeline=Timeline.from_json(d.get("timeline") or {}),
+            undo=int(d.get("undo", 0)),
+            redo=int(d.get("redo", 0)),
+            frame=Frame.from_json(d.get("frame") or {}),
+            raw=dict(d),
         )
 
 

@@ -780,3 +780,299 @@ def test_wait_stopped_polls_the_clock():
     with FakeServer(forever) as server, stance.connect(server.url, timeout=2) as s:
         with pytest.raises(stance.StanceTimeout):
             s.wait_stopped("s2", timeout=0.2)
+
+
+# ---- behaviours and the scene state -------------------------------------------------------
+
+# protocol/examples/behavior.get.response.json's result, as the server writes it.
+BEHAVIORS = {
+    "balance": {
+        "height": 0.983208,
+        "hold_height": False,
+        "max_outer_iterations": 8,
+        "method": "exact",
+        "mode": "fixed",
+        "point": [4.27009e-19, 0.0, 0.0128367],
+        "tolerance": 0.0001,
+        "weight": 0.5,
+    },
+    "bend": {
+        "active": False,
+        "axial": 0.0,
+        "distribution": {
+            "from": 0,
+            "initiator": 2,
+            "resistance": 0.0,
+            "resistor": -1,
+            "spread": 0.0,
+            "to": 16,
+            "zero_interpolation": True,
+        },
+        "forward": 0.0,
+        "lateral": 0.0,
+    },
+    "dominant_foot": "left",
+    "feet": {
+        "left": {
+            "heading": 0.0,
+            "heading_free": True,
+            "heel_raise": 0.0,
+            "position": [0.0905143, -1.38778e-17, 0.11665],
+        },
+        "right": {
+            "heading": 0.0,
+            "heading_free": True,
+            "heel_raise": 0.0,
+            "position": [-0.0905143, -1.38778e-17, 0.11665],
+        },
+    },
+    "head_hold": False,
+    "head_orientation": [0.0, 0.0, 0.0, 1.0],
+    "pelvis_hold": True,
+    "pelvis_orientation": [0.0, 0.0, 0.0, 1.0],
+    "torso_hold": False,
+    "torso_orientation": [0.0, 0.0, 0.0, 1.0],
+    "weights": {"balance": 300.0, "foot": 1000.0, "hold": 1.0},
+}
+
+# protocol/examples/scene.get.response.json's result (its 88 zero DOF values written as
+# [0.0] * 88), with one constraint (constraint.list.response.json's first) and one action
+# (action.list.response.json's) added so that those are parsed too.
+SCENE_STATE = {
+    "behaviors": {
+        "balance": {
+            "height": 0.980807,
+            "hold_height": False,
+            "max_outer_iterations": 8,
+            "method": "exact",
+            "mode": "fixed",
+            "point": [4.27009e-19, 0.0, 0.00675454],
+            "tolerance": 0.0001,
+            "weight": 0.5,
+        },
+        "bend": {
+            "active": False,
+            "axial": 0.0,
+            "distribution": {
+                "from": 0,
+                "initiator": 2,
+                "resistance": 0.0,
+                "resistor": -1,
+                "spread": 0.0,
+                "to": 16,
+                "zero_interpolation": True,
+            },
+            "forward": 0.0,
+            "lateral": 0.0,
+        },
+        "dominant_foot": "left",
+        "feet": {
+            "left": {
+                "heading": 0.0,
+                "heading_free": True,
+                "heel_raise": 0.0,
+                "position": [0.0905143, -1.38778e-17, 0.11665],
+            },
+            "right": {
+                "heading": 0.0,
+                "heading_free": True,
+                "heel_raise": 0.0,
+                "position": [-0.0905143, -1.38778e-17, 0.11665],
+            },
+        },
+        "head_hold": False,
+        "head_orientation": [0.0, 0.0, 0.0, 1.0],
+        "pelvis_hold": True,
+        "pelvis_orientation": [0.0, 0.0, 0.0, 1.0],
+        "torso_hold": False,
+        "torso_orientation": [0.0, 0.0, 0.0, 1.0],
+        "weights": {"balance": 300.0, "foot": 1000.0, "hold": 1.0},
+    },
+    "constraints": [
+        {
+            "id": 1,
+            "kind": "position",
+            "length_scale": 0.2,
+            "name": "reach",
+            "site": "right_palm",
+            "site_point": [0.0, 0.0, 0.0],
+            "target": {"position": [-0.25, 1.3, 0.45]},
+            "weight": 1.0,
+        },
+    ],
+    "figure": {"mass": 65.0, "sex": "female", "stature": 1.8},
+    "frame": {
+        "balance": {
+            "error": 0.0,
+            "inside": True,
+            "margin": 0.0517566,
+            "point": [4.27009e-19, 0.0, 0.00675454],
+        },
+        "com": [4.27009e-19, 0.980807, 0.00675454],
+        "q": [0.0] * 88,
+        "rev": 0,
+        "root": {"orientation": [0.0, 0.0, 0.0, 1.0], "position": [0.0, 0.901001, 0.0]},
+        "scene": "s2",
+        "seq": 0,
+        "solve": {
+            "energy": 0.0,
+            "iterations": 0,
+            "micros": 11.633,
+            "outer_iterations": 1,
+            "restart": "none",
+            "status": "converged",
+        },
+        "support_polygon": [
+            [-0.140014, 0.0, 0.1054],
+            [-0.121371, 0.0, 0.149217],
+            [-0.0905143, 0.0, 0.191851],
+            [0.0905143, 0.0, 0.191851],
+            [0.121371, 0.0, 0.149217],
+            [0.140014, 0.0, 0.1054],
+            [0.120121, 0.0, -0.0450021],
+            [-0.120121, 0.0, -0.0450021],
+        ],
+        "t": 0.0,
+    },
+    "id": "s2",
+    "name": "tall woman",
+    "next_constraint_id": 2,
+    "posture": {
+        "q": [0.0] * 88,
+        "root_orientation": [0.0, 0.0, 0.0, 1.0],
+        "root_position": [0.0905143, -1.38778e-17, 0.11665],
+        "root_site": "left_ball",
+    },
+    "redo": 0,
+    "rev": 0,
+    "timeline": {
+        "actions": [
+            {"distribution": "whole_spine", "end": 1.0, "foot": "left",
+             "goal": {"dof": "", "kind": "position", "length_scale": 0.2,
+                      "line_axis": [0.0, 1.0, 0.0], "site_axis": [0.0, 0.0, 1.0],
+                      "site_point": [0.0, 0.0, 0.0]},
+             "id": 1, "kind": "reach", "label": "reach for the cup",
+             "profile": {"accel": 0.3, "kind": "ease_in_out"}, "site": "right_palm",
+             "start": 0.0,
+             "target": {"angle": 0.0, "bend": {"axial": 0.0, "forward": 0.0, "lateral": 0.0},
+                        "com_height": False, "position": [-0.25, 1.2, 0.45], "value": 0.0},
+             "weight": {"kind": "ease_in_out", "low": 0.0, "ramp": 0.25, "scale": 1.0}},
+        ],
+        "next_id": 2,
+        "settings": {"cross_fade": True, "frame_rate": 60.0},
+    },
+    "undo": 0,
+}
+
+REST_BEHAVIORS = {
+    "dominant_foot": "left",
+    "left": stance.FootGoal((0.0905143, -1.38778e-17, 0.11665), 0.0, True, 0.0),
+    "right": stance.FootGoal((-0.0905143, -1.38778e-17, 0.11665), 0.0, True, 0.0),
+    "weights": stance.BehaviorWeights(foot=1000.0, balance=300.0, hold=1.0),
+}
+
+
+def check_rest_behaviors(b, height, point_z):
+    """`b` is the Behaviors record of a scene at rest (the examples' answers)."""
+    assert isinstance(b, stance.Behaviors)
+    assert b.dominant_foot == "left"
+    assert set(b.feet) == {"left", "right"}
+    assert b.feet["left"] == REST_BEHAVIORS["left"]
+    assert b.feet["right"] == REST_BEHAVIORS["right"]
+    assert isinstance(b.feet["right"].position, tuple) and b.feet["right"].heading == 0.0
+    assert b.balance == stance.BalanceSettings(
+        mode="fixed", method="exact", point=(4.27009e-19, 0.0, point_z), weight=0.5,
+        hold_height=False, height=height, tolerance=0.0001, max_outer_iterations=8)
+    assert isinstance(b.balance.max_outer_iterations, int)
+    assert (b.pelvis_hold, b.torso_hold, b.head_hold) == (True, False, False)
+    assert b.pelvis_orientation == b.torso_orientation == b.head_orientation == (0, 0, 0, 1)
+    assert b.bend == stance.Bend(active=False, forward=0.0, lateral=0.0, axial=0.0,
+                                 distribution={"from": 0, "to": 16, "initiator": 2,
+                                               "resistor": -1, "resistance": 0.0,
+                                               "spread": 0.0, "zero_interpolation": True})
+    assert b.weights == REST_BEHAVIORS["weights"]
+
+
+def test_behavior_get_is_parsed_into_behaviors():
+    def handler(conn, msg):
+        conn.result(msg["id"], BEHAVIORS)
+
+    with FakeServer(handler) as server, stance.connect(server.url, timeout=2) as s:
+        b = s.behavior_get("s2")
+        (msg,) = server.received
+        assert (msg["method"], msg["params"]) == ("behavior.get", {"scene": "s2"})
+    check_rest_behaviors(b, height=0.983208, point_z=0.0128367)
+    assert b.raw == BEHAVIORS
+    assert "raw" not in repr(b) and "dominant_foot='left'" in repr(b)
+    with pytest.raises(AttributeError):
+        b.pelvis_hold = False  # frozen
+
+
+def test_behavior_set_data_reads_as_behaviors():
+    answer = dict(BEHAVIORS, rev=3, frame=dict(FRAME, rev=3),
+                  head_hold=True, bend=dict(BEHAVIORS["bend"], active=True, forward=0.4))
+
+    def handler(conn, msg):
+        conn.result(msg["id"], answer)
+
+    with FakeServer(handler) as server, stance.connect(server.url, timeout=2) as s:
+        edit = s.behavior_set("s2", head_hold=True, bend={"forward": 0.4})
+    assert edit.rev == 3 and edit.frame.rev == 3
+    b = stance.Behaviors.from_json(edit.data)
+    assert b.head_hold and b.bend.active and b.bend.forward == 0.4
+    assert b.feet["left"] == REST_BEHAVIORS["left"]
+
+
+def test_scene_get_is_parsed_into_the_scene_state():
+    def handler(conn, msg):
+        conn.result(msg["id"], SCENE_STATE)
+
+    with FakeServer(handler) as server, stance.connect(server.url, timeout=2) as s:
+        state = s.scene_get("s2")
+        (msg,) = server.received
+        assert (msg["method"], msg["params"]) == ("scene.get", {"scene": "s2"})
+    assert isinstance(state, stance.SceneState)
+    assert (state.id, state.name, state.rev) == ("s2", "tall woman", 0)
+    assert state.figure == {"stature": 1.8, "mass": 65.0, "sex": "female"}
+    assert (state.undo, state.redo, state.next_constraint_id) == (0, 0, 2)
+    assert state.posture == stance.Posture(q=(0.0,) * 88, root_site="left_ball",
+                                           root_position=(0.0905143, -1.38778e-17, 0.11665),
+                                           root_orientation=(0.0, 0.0, 0.0, 1.0))
+    check_rest_behaviors(state.behaviors, height=0.980807, point_z=0.00675454)
+    (c,) = state.constraints
+    assert isinstance(state.constraints, tuple) and isinstance(c, stance.Constraint)
+    assert (c.id, c.kind, c.name, c.site, c.site_point) == (1, "position", "reach",
+                                                            "right_palm", (0.0, 0.0, 0.0))
+    assert c.target == {"position": [-0.25, 1.3, 0.45]} and c.length_scale == 0.2
+    timeline = state.timeline
+    assert isinstance(timeline, stance.Timeline)
+    (a,) = timeline.actions
+    assert timeline.action(1) == a and (a.kind, a.site, a.start, a.end) == (
+        "reach", "right_palm", 0.0, 1.0)
+    assert a.label == "reach for the cup" and a.profile == {"accel": 0.3, "kind": "ease_in_out"}
+    assert timeline.settings == {"cross_fade": True, "frame_rate": 60.0}
+    assert timeline.next_id == 2
+    assert timeline.duration == 1.0, "scene.get's timeline has no duration: the last end"
+    assert timeline.picture == {}
+    frame = state.frame
+    assert isinstance(frame, stance.Frame)
+    assert (frame.scene, frame.seq, frame.rev, frame.t) == ("s2", 0, 0, 0.0)
+    assert frame.com == (4.27009e-19, 0.980807, 0.00675454) and len(frame.q) == 88
+    assert frame.root.position == (0.0, 0.901001, 0.0)
+    assert frame.balance.inside and frame.balance.margin == 0.0517566
+    assert frame.solve.status == "converged" and len(frame.support_polygon) == 8
+    assert state.raw == SCENE_STATE and "raw" not in repr(state)
+
+
+def test_scene_get_of_an_empty_timeline():
+    answer = dict(SCENE_STATE, constraints=[], next_constraint_id=1,
+                  timeline={"actions": [], "next_id": 1,
+                            "settings": {"cross_fade": True, "frame_rate": 60.0}})
+
+    def handler(conn, msg):
+        conn.result(msg["id"], answer)
+
+    with FakeServer(handler) as server, stance.connect(server.url, timeout=2) as s:
+        state = s.scene_get("s2")
+    assert state.constraints == () and state.timeline.actions == ()
+    assert state.timeline.duration == 0.0 and state.timeline.next_id == 1

@@ -72,7 +72,7 @@ def test_bend_and_reach(live_server, rest):
         assert (reach.kind, reach.site) == ("position", "right_palm")
         assert reach.target["position"] == pytest.approx(goal)
         behaviors = s.behavior_get(scene)
-        assert behaviors["bend"]["active"] and behaviors["bend"]["forward"] == pytest.approx(0.5)
+        assert behaviors.bend.active and behaviors.bend.forward == pytest.approx(0.5)
         # The torso really bent: the chest is pitched forward most of the bend (the rest is in
         # the neck) and the head is well ahead of where it stands at rest (z = 0).
         bent = s.pose_get(scene, ["chest", "head_vertex"])
@@ -102,8 +102,8 @@ def test_shift_weight_and_step(live_server, rest):
         point = summary["balance_point"]
         assert stance.distance((frame.com[0], 0, frame.com[2]), point) <= 5 * MM
         b = s.behavior_get(scene)
-        assert b["feet"]["right"]["heel_raise"] == 0.0
-        assert b["balance"]["mode"] == "fixed"
+        assert b.feet["right"].heel_raise == 0.0
+        assert b.balance.mode == "fixed"
         # While the weight was on the left foot the COM was over it: left of the midline.
         first = summary["steps"][0]
         assert first["inside"] and first["com"][0] > rest["left_ball"][0] - 0.06
@@ -133,7 +133,7 @@ def test_wave_while_balanced(live_server, rest):
         assert before_drag.target["position"] == pytest.approx(summary["centre"])
         s.scene_undo(scene)
         assert s.constraint_list(scene) == [], "the second undo removes the constraint"
-        assert raised_at["rev"] >= summary["final_rev"]
+        assert raised_at.rev >= summary["final_rev"]
         s.scene_delete(scene)
 
 

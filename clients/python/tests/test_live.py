@@ -55,7 +55,7 @@ def test_scene_lifecycle(client):
     assert info.name == "lifecycle" and info.rev == 0
     assert info in [stance.SceneInfo(i.id, i.name, 0) for i in client.scene_list()]
     state = client.scene_get(info.id)
-    assert state["figure"] == {"stature": 1.6, "mass": 55.0, "sex": "female"}
+    assert state.figure == {"stature": 1.6, "mass": 55.0, "sex": "female"}
     assert client.scene_delete(info.id) == info.id
     with pytest.raises(stance.UnknownScene) as e:
         client.scene_get(info.id)
@@ -96,7 +96,7 @@ def test_errors_carry_code_and_field(client, scene):
     assert e.value.field == "angle"
     with pytest.raises(ValueError):
         client.manipulate_bend_torso(scene, forward=math.inf)
-    assert client.scene_get(scene)["rev"] == 0, "rejected requests changed nothing"
+    assert client.scene_get(scene).rev == 0, "rejected requests changed nothing"
 
 
 def test_stale_revision(client, scene):
@@ -105,7 +105,7 @@ def test_stale_revision(client, scene):
     with pytest.raises(stance.StaleRevision) as e:
         client.manipulate_bend_torso(scene, forward=0.4, rev=0)
     assert e.value.rev == 1
-    assert client.behavior_get(scene)["bend"]["forward"] == pytest.approx(0.2)
+    assert client.behavior_get(scene).bend.forward == pytest.approx(0.2)
 
 
 def test_constraints_and_goal_moves(client, scene):
@@ -204,7 +204,7 @@ def test_actions_play_and_undo(live_server, client, scene):
         while "clock.stopped" not in whats:
             whats.add(other.next_notification("scene.changed", timeout=5).params["what"])
         assert "clock.play" in whats
-    heel = client.behavior_get(scene)["feet"]["left"]["heel_raise"]
+    heel = client.behavior_get(scene).feet["left"].heel_raise
     assert heel == 0.0, "the timeline does not change the interactive behaviours"
     frozen = client.clock_freeze(scene)
     assert frozen.clock.mode == "frozen"
