@@ -42,7 +42,7 @@ BehaviorRig make_behavior_rig(const Model& model);
 struct PostureReport {
   SolveResult solve;                  ///< the (last) IK solve
   int balance_iterations = 0;         ///< solves of the balance loop (1 for the exact method)
-  bool restarted = false;             ///< the solve was stuck and tried again from rest
+  bool restarted = false;             ///< the solve was stuck and tried again (rest, then a draw)
   bool restart_kept = false;          ///< and the posture is the restart's
   Vec3 com = Vec3::Zero();            ///< centre of mass, world, m
   Vec3 balance_point = Vec3::Zero();  ///< where the COM should be above (on the floor), m
@@ -59,7 +59,7 @@ struct PostureWorkspace {
   SolverOptions options;                ///< the caller's options plus the frozen spine
   std::vector<Constraint> constraints;  ///< behaviours' constraints, then the caller's goals
   PostureReport report;                 ///< the last report
-  Data first_try;                       ///< the posture before a restart from rest
+  Data first_try;                       ///< the posture before the restarts
   PostureReport first_report;           ///< and its report
 };
 
@@ -79,10 +79,11 @@ Vec3 balance_point(const Behaviors& behaviors, const BehaviorRig& rig);
 /// Solves the posture: roots the figure at the dominant foot's goal, distributes the torso bend,
 /// then minimises the behaviours' constraints together with `goals` (the caller's own, appended
 /// after the behaviours' in report.solve.constraints). A solve that ends in a minimum or at the
-/// iteration cap with a behaviour unmet (the feet, the balance, a hold) is tried again from the
-/// rest posture, within what is left of the time cap, and the restart is kept when it halves the
-/// energy: after extreme goals the figure can be caught in a contorted minimum (a knee locked
-/// straight, a foot off its goal) that a solve from rest does not reach. Throws FieldError for
+/// iteration cap with a behaviour unmet (the feet, the balance, a hold) is tried again, within
+/// what is left of the time cap: from the rest posture, then (if that did not help) from one
+/// fixed posture drawn within the joint limits; a restart is kept when it halves the energy.
+/// After extreme goals the figure can be caught in a contorted minimum (a knee locked straight,
+/// a foot off its goal) that a solve from elsewhere does not reach. Throws FieldError for
 /// malformed goals or options before anything changes.
 const PostureReport& solve_posture(const Model& model, Data& data, const Behaviors& behaviors,
                                    std::span<const Constraint> goals, const SolverOptions& options,

@@ -100,8 +100,9 @@ class SolveInfo:
     outer_iterations: int  #: balance loop iterations
     energy: float  #: final weighted constraint energy
     micros: float  #: wall time of the solve, microseconds
-    #: a solve stuck with a behaviour unmet is tried again from rest: "none" (not tried),
-    #: "kept" (the retry at least halved the energy) or "discarded" (the first try stands)
+    #: a solve stuck with a behaviour unmet is tried again (from rest, then from a fixed posture
+    #: drawn within the limits): "none" (not tried), "kept" (a retry at least halved the energy)
+    #: or "discarded" (the first try stands)
     restart: str = "none"
 
     @classmethod

@@ -268,6 +268,29 @@ TEST_P(BehaviorsTest, AStuckSolveIsTriedAgainFromRest) {
   std::cout << "restarts kept: " << restarts_kept << " of 30\n";
 }
 
+// A deep squat (the COM held 14 cm below standing) with the other foot's heel raised 41 degrees,
+// the goals of the one failing step of 100,000 in the long robustness run: from rest the solve
+// sticks over 3 cm above its height goal, and so does the restart from rest (the same start); the
+// second restart, from a posture drawn within the limits, reaches it.
+TEST_P(BehaviorsTest, ADeepSquatOnARaisedHeelIsReachedByTheSecondRestart) {
+  behaviors_.feet[0].ball = Vec3(0.0163272, 0, 0.222968);
+  behaviors_.feet[0].heading = 389.051;
+  behaviors_.feet[1].heel_raise = 0.710845;
+  behaviors_.balance.mode = BalanceMode::kFixed;
+  behaviors_.balance.point = Vec3(-0.0254071, 0, 0.207397);
+  behaviors_.balance.hold_height = true;
+  behaviors_.balance.height = 0.84219;
+  options_.max_seconds = 5.0;  // the restarts run in what the first try leaves: no build reaches it
+  const PostureReport& r = solve();
+  EXPECT_TRUE(r.restarted);
+  EXPECT_TRUE(r.restart_kept);
+  EXPECT_LE(r.balance_error, 0.002);
+  EXPECT_NEAR(r.com.y(), 0.84219, 0.002);
+  EXPECT_LE((site(ws_.rig.ball[1]).p - behaviors_.feet[1].ball).norm(), 1e-3);
+  // The first try had stuck above its height goal.
+  EXPECT_GT(ws_.first_try.p_W_com.y() - 0.84219, 0.03);
+}
+
 TEST_P(BehaviorsTest, BadManipulationsChangeNothing) {
   const Behaviors before = behaviors_;
   EXPECT_THROW(raise_heel(behaviors_, Foot::kLeft, -0.1), FieldError);
