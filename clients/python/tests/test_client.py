@@ -3,10 +3,12 @@ notifications and frames, handshake refusals, what each typed method sends."""
 
 from __future__ import annotations
 
+import json
 import math
 import socket
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -784,185 +786,24 @@ def test_wait_stopped_polls_the_clock():
 
 # ---- behaviours and the scene state -------------------------------------------------------
 
-# protocol/examples/behavior.get.response.json's result, as the server writes it.
-BEHAVIORS = {
-    "balance": {
-        "height": 0.983208,
-        "hold_height": False,
-        "max_outer_iterations": 8,
-        "method": "exact",
-        "mode": "fixed",
-        "point": [4.27009e-19, 0.0, 0.0128367],
-        "tolerance": 0.0001,
-        "weight": 0.5,
-    },
-    "bend": {
-        "active": False,
-        "axial": 0.0,
-        "distribution": {
-            "from": 0,
-            "initiator": 2,
-            "resistance": 0.0,
-            "resistor": -1,
-            "spread": 0.0,
-            "to": 16,
-            "zero_interpolation": True,
-        },
-        "forward": 0.0,
-        "lateral": 0.0,
-    },
-    "dominant_foot": "left",
-    "feet": {
-        "left": {
-            "heading": 0.0,
-            "heading_free": True,
-            "heel_raise": 0.0,
-            "position": [0.0905143, -1.38778e-17, 0.11665],
-        },
-        "right": {
-            "heading": 0.0,
-            "heading_free": True,
-            "heel_raise": 0.0,
-            "position": [-0.0905143, -1.38778e-17, 0.11665],
-        },
-    },
-    "head_hold": False,
-    "head_orientation": [0.0, 0.0, 0.0, 1.0],
-    "pelvis_hold": True,
-    "pelvis_orientation": [0.0, 0.0, 0.0, 1.0],
-    "torso_hold": False,
-    "torso_orientation": [0.0, 0.0, 0.0, 1.0],
-    "weights": {"balance": 300.0, "foot": 1000.0, "hold": 1.0},
-}
+EXAMPLES = Path(__file__).resolve().parents[3] / "protocol" / "examples"
 
-# protocol/examples/scene.get.response.json's result (its 88 zero DOF values written as
-# [0.0] * 88), with one constraint (constraint.list.response.json's first) and one action
-# (action.list.response.json's) added so that those are parsed too.
-SCENE_STATE = {
-    "behaviors": {
-        "balance": {
-            "height": 0.980807,
-            "hold_height": False,
-            "max_outer_iterations": 8,
-            "method": "exact",
-            "mode": "fixed",
-            "point": [4.27009e-19, 0.0, 0.00675454],
-            "tolerance": 0.0001,
-            "weight": 0.5,
-        },
-        "bend": {
-            "active": False,
-            "axial": 0.0,
-            "distribution": {
-                "from": 0,
-                "initiator": 2,
-                "resistance": 0.0,
-                "resistor": -1,
-                "spread": 0.0,
-                "to": 16,
-                "zero_interpolation": True,
-            },
-            "forward": 0.0,
-            "lateral": 0.0,
-        },
-        "dominant_foot": "left",
-        "feet": {
-            "left": {
-                "heading": 0.0,
-                "heading_free": True,
-                "heel_raise": 0.0,
-                "position": [0.0905143, -1.38778e-17, 0.11665],
-            },
-            "right": {
-                "heading": 0.0,
-                "heading_free": True,
-                "heel_raise": 0.0,
-                "position": [-0.0905143, -1.38778e-17, 0.11665],
-            },
-        },
-        "head_hold": False,
-        "head_orientation": [0.0, 0.0, 0.0, 1.0],
-        "pelvis_hold": True,
-        "pelvis_orientation": [0.0, 0.0, 0.0, 1.0],
-        "torso_hold": False,
-        "torso_orientation": [0.0, 0.0, 0.0, 1.0],
-        "weights": {"balance": 300.0, "foot": 1000.0, "hold": 1.0},
-    },
-    "constraints": [
-        {
-            "id": 1,
-            "kind": "position",
-            "length_scale": 0.2,
-            "name": "reach",
-            "site": "right_palm",
-            "site_point": [0.0, 0.0, 0.0],
-            "target": {"position": [-0.25, 1.3, 0.45]},
-            "weight": 1.0,
-        },
-    ],
-    "figure": {"mass": 65.0, "sex": "female", "stature": 1.8},
-    "frame": {
-        "balance": {
-            "error": 0.0,
-            "inside": True,
-            "margin": 0.0517566,
-            "point": [4.27009e-19, 0.0, 0.00675454],
-        },
-        "com": [4.27009e-19, 0.980807, 0.00675454],
-        "q": [0.0] * 88,
-        "rev": 0,
-        "root": {"orientation": [0.0, 0.0, 0.0, 1.0], "position": [0.0, 0.901001, 0.0]},
-        "scene": "s2",
-        "seq": 0,
-        "solve": {
-            "energy": 0.0,
-            "iterations": 0,
-            "micros": 11.633,
-            "outer_iterations": 1,
-            "restart": "none",
-            "status": "converged",
-        },
-        "support_polygon": [
-            [-0.140014, 0.0, 0.1054],
-            [-0.121371, 0.0, 0.149217],
-            [-0.0905143, 0.0, 0.191851],
-            [0.0905143, 0.0, 0.191851],
-            [0.121371, 0.0, 0.149217],
-            [0.140014, 0.0, 0.1054],
-            [0.120121, 0.0, -0.0450021],
-            [-0.120121, 0.0, -0.0450021],
-        ],
-        "t": 0.0,
-    },
-    "id": "s2",
-    "name": "tall woman",
-    "next_constraint_id": 2,
-    "posture": {
-        "q": [0.0] * 88,
-        "root_orientation": [0.0, 0.0, 0.0, 1.0],
-        "root_position": [0.0905143, -1.38778e-17, 0.11665],
-        "root_site": "left_ball",
-    },
-    "redo": 0,
-    "rev": 0,
-    "timeline": {
-        "actions": [
-            {"distribution": "whole_spine", "end": 1.0, "foot": "left",
-             "goal": {"dof": "", "kind": "position", "length_scale": 0.2,
-                      "line_axis": [0.0, 1.0, 0.0], "site_axis": [0.0, 0.0, 1.0],
-                      "site_point": [0.0, 0.0, 0.0]},
-             "id": 1, "kind": "reach", "label": "reach for the cup",
-             "profile": {"accel": 0.3, "kind": "ease_in_out"}, "site": "right_palm",
-             "start": 0.0,
-             "target": {"angle": 0.0, "bend": {"axial": 0.0, "forward": 0.0, "lateral": 0.0},
-                        "com_height": False, "position": [-0.25, 1.2, 0.45], "value": 0.0},
-             "weight": {"kind": "ease_in_out", "low": 0.0, "ramp": 0.25, "scale": 1.0}},
-        ],
-        "next_id": 2,
-        "settings": {"cross_fade": True, "frame_rate": 60.0},
-    },
-    "undo": 0,
-}
+
+def example_result(name: str) -> dict:
+    """The ``result`` of protocol/examples/<name>.json (answers as the server writes them)."""
+    return json.loads((EXAMPLES / f"{name}.json").read_text())["result"]
+
+
+BEHAVIORS = example_result("behavior.get.response")
+
+# scene.get's example, with one constraint (constraint.list's first) and one action
+# (action.list's) added so that those are parsed too.
+SCENE_STATE = example_result("scene.get.response")
+SCENE_STATE["constraints"] = example_result("constraint.list.response")["constraints"][:1]
+SCENE_STATE["next_constraint_id"] = SCENE_STATE["constraints"][0]["id"] + 1
+SCENE_STATE["timeline"] = dict(SCENE_STATE["timeline"],
+                               actions=example_result("action.list.response")["actions"][:1])
+SCENE_STATE["timeline"]["next_id"] = SCENE_STATE["timeline"]["actions"][0]["id"] + 1
 
 REST_BEHAVIORS = {
     "dominant_foot": "left",
