@@ -400,11 +400,18 @@ async function main() {
     await rpc('manipulate.move_com', {scene: 'default', delta: [0, 0, 0.35]});
     await waitFor('an unbalanced frame', () => page.evaluate(
         () => window.stance.session.frame.balance.inside === false), 5000);
-    const red = await page.evaluate(() => ({
+    // The view redraws at the display rate: give it up to 5 s to show that frame.
+    const colours = () => page.evaluate(() => ({
       com: window.stance.balanceView.comMaterial.color.getHexString(),
       polygon: window.stance.balanceView.polygonLine.material.color.getHexString(),
       point: window.stance.balanceView.balancePoint.material.color.getHexString()}));
-    check(red.com === 'e0533d' && red.polygon === 'e0533d' && red.point === 'e0533d',
+    const allRed = (c) => c.com === 'e0533d' && c.polygon === 'e0533d' && c.point === 'e0533d';
+    let red = await colours();
+    for (const until = Date.now() + 5000; !allRed(red) && Date.now() < until;) {
+      await sleep(100);
+      red = await colours();
+    }
+    check(allRed(red),
           'unbalanced figure: centre of mass, support polygon and balance point drawn red',
           JSON.stringify(red));
     await rpc('scene.undo', {scene: 'default'});
