@@ -318,13 +318,27 @@ constexpr double kRestartTimeShare = 0.25;
 // their goals (measured on one: 95 of 100 draws balanced, the restart from rest did not).
 void restart_posture(const Model& model, const std::vector<std::uint8_t>& frozen, int attempt,
                      Eigen::VectorXd& q) {
+  if (attempt == 0) {
+    for (int i = 0; i < model.ndofs(); ++i) {
+      if (frozen[i] == 0) q[i] = model.dof_rest[i];
+    }
+    return;
+  }
   std::mt19937_64 draw(0x5eed5eedULL);
   for (int i = 0; i < model.ndofs(); ++i) {
     const double u = std::uniform_real_distribution<double>(0.0, 1.0)(draw);
-    if (frozen[i] != 0) continue;
-    q[i] = attempt == 0 ? model.dof_rest[i]
-                        : model.dof_lower[i] + u * (model.dof_upper[i] - model.dof_lower[i]);
+    if (frozen[i] == 0) q[i] = model.dof_lower[i] + u * (model.dof_upper[i] - model.dof_lower[i]);
   }
+}
+
+// Whether the solve starts at rest in every DOF it may move: then the restart from rest would
+// only repeat the first try (the solve is deterministic), and is skipped.
+bool at_rest(const Model& model, const std::vector<std::uint8_t>& frozen,
+             const Eigen::VectorXd& q) {
+  for (int i = 0; i < model.ndofs(); ++i) {
+    if (frozen[i] == 0 && q[i] != model.dof_rest[i]) return false;
+  }
+  return true;
 }
 
 // A solve worth restarting: it ended in a minimum, or used all its iterations, with one of the
@@ -388,6 +402,7 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
   report.balance_point = balance_point(b, rig);
   report.restarted = report.restart_kept = false;
   std::size_t behaviour_constraints = 0;
+  const bool started_at_rest = at_rest(model, ws.options.frozen, data.q);
   const double spent = solve_rounds(model, data, b, goals, ws, behaviour_constraints);
   double left = options.max_seconds - spent;
   if (stuck(report.solve, behaviour_constraints) &&
@@ -395,7 +410,7 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
     ws.first_try = data;
     ws.first_report = report;
     bool kept = false;
-    for (int attempt = 0;
+    for (int attempt = started_at_rest ? 1 : 0;
          attempt < kRestarts && !kept && left > kRestartTimeShare * options.max_seconds;
          ++attempt) {
       restart_posture(model, ws.options.frozen, attempt, data.q);
