@@ -11,10 +11,10 @@ packages=(
   clang-format python3
 )
 # Extra package sets, chosen by the caller: STANCE_DEPS="test" adds what only the test suite
-# needs: the browser the viewer is tested in, and the Python client's and the protocol schemas'
-# test tools.
+# needs: the browser the viewer is tested in, the Python client's and the protocol schemas'
+# test tools, and Blender, which the exported BVH is imported into (tests/blender).
 if [[ " ${STANCE_DEPS:-} " == *" test "* ]]; then
-  packages+=(chromium python3-websocket python3-pytest python3-jsonschema)
+  packages+=(chromium python3-websocket python3-pytest python3-jsonschema blender)
 fi
 # STANCE_DEPS="fuzz" (part of "test" too): Clang 14 with libFuzzer and the sanitizer runtimes
 # (libclang-rt-14-dev), and llvm-14 for llvm-symbolizer, for scripts/fuzz.sh.

@@ -59,6 +59,21 @@ set_tests_properties(load.reports_an_unreachable_server PROPERTIES
 # The container image builds as the run command does (no Docker engine here: its files are checked).
 add_test(NAME docker.image_builds_as_run_does
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/docker/check_image.py ${PROJECT_SOURCE_DIR})
+# Blender imports the exported BVH upright, facing forward, as solved (tests/blender; Blender comes
+# with STANCE_DEPS=test scripts/install-deps.sh, so a test build without it fails here, loudly).
+find_program(STANCE_BLENDER blender)
+if(STANCE_BLENDER)
+  add_test(NAME blender.imports_bvh_upright_facing_front_as_solved
+           COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/blender/check_bvh_import.py
+                   $<TARGET_FILE:stance-server> ${STANCE_BLENDER})
+else()
+  add_test(NAME blender.imports_bvh_upright_facing_front_as_solved
+           COMMAND ${CMAKE_COMMAND} -E echo "blender not found: STANCE_DEPS=test scripts/install-deps.sh")
+  set_tests_properties(blender.imports_bvh_upright_facing_front_as_solved PROPERTIES
+    FAIL_REGULAR_EXPRESSION "blender not found")
+  message(WARNING "blender not found: the BVH import test will fail "
+                  "(STANCE_DEPS=test scripts/install-deps.sh installs it)")
+endif()
 if(STANCE_BUILD_BENCH)
   # Benchmarks run briefly so they cannot rot; their timings are read from scripts/bench.sh.
   add_test(NAME bench.kinematics_runs COMMAND stance_bench_kinematics --benchmark_min_time=0.01)

@@ -51,7 +51,10 @@
 /// importer's defaults (Forward -Z, Up Y, Rotation "Euler (Native)"); no axis change is needed.
 /// Lengths are metres by default: Blender's units are metres, so import with Scale 1.0; with
 /// kCentimetres (what some tools expect) import into Blender with Scale 0.01. Angles are degrees
-/// (BVH's unit).
+/// (BVH's unit). tests/blender imports an exported step and turn into Blender 3.4 (Debian's) both
+/// ways and checks every bone's head against the solver's joints (within 1 mm; measured 0.001 mm).
+/// Debian's Blender 3.4 runs on Python 3.11, whose open() refuses the "rU" mode its BVH importer
+/// uses: there it fails on every file until the importer is patched (see that test).
 ///
 /// MOTION. `Frames: <n>`, `Frame Time: <1/fps>` s, then one line per posture: the channel values
 /// in HIERARCHY order. Blender maps each BVH frame to one scene frame from its Start Frame; tick
