@@ -61,10 +61,16 @@ add_test(NAME docker.image_builds_as_run_does
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/docker/check_image.py ${PROJECT_SOURCE_DIR})
 # Blender imports the exported BVH upright, facing forward, as solved (tests/blender; Blender comes
 # with STANCE_DEPS=test scripts/install-deps.sh, so a test build without it fails here, loudly).
+# It drives the server with the Python client, so it runs on Debian's Python, where
+# python3-websocket is installed (as scripts/test-python.sh does), not a python3 earlier on PATH.
 find_program(STANCE_BLENDER blender)
+find_program(STANCE_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT STANCE_DEBIAN_PYTHON)
+  set(STANCE_DEBIAN_PYTHON python3)
+endif()
 if(STANCE_BLENDER)
   add_test(NAME blender.imports_bvh_upright_facing_front_as_solved
-           COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/blender/check_bvh_import.py
+           COMMAND ${STANCE_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/tests/blender/check_bvh_import.py
                    $<TARGET_FILE:stance-server> ${STANCE_BLENDER})
 else()
   add_test(NAME blender.imports_bvh_upright_facing_front_as_solved
