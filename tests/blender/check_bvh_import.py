@@ -6,8 +6,10 @@
 Starts the server (a free port, a temporary data directory), makes a timeline with the macros
 (a step forward with the right foot, then a turn to the left), exports it with `scene.export`
 and imports the file into Blender (`blender -b`, read_in_blender.py) with the importer's
-defaults; the same export in centimetres is imported with Scale 0.01 (what bvh.hpp tells users). The reference is the server's own posture: every frame time is sought and its frame
-read with every segment's world pose (a joint's centre is its child segment's origin). Checks:
+defaults; the same export in centimetres is imported with Scale 0.01 (what bvh.hpp tells
+users). The reference is the server's own posture: every frame time is sought and its frame
+read with every segment's world pose (a joint's centre is its child segment's origin). Checks
+(on both imports):
 
   - Blender's armature has one bone per figure joint plus the root, parented as the figure is;
   - at every frame, every bone's head is within 1 mm of the solver's joint centre mapped the way
