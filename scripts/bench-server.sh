@@ -1,16 +1,22 @@
 #!/usr/bin/env bash
 # The server benchmarks of issue #5, run with stance-load (clients/load) against a fresh
 # stance-server for each scenario, on loopback:
-#   1. one client dragging a hand goal at 60 Hz: server pinned to core 0 with one network and one
-#      solver thread, the client on core 1;   target: round trip median <= 150 us
+#   1. one client dragging a hand goal at 60 Hz: server pinned to core 0 with one thread (network
+#      and solving, the default sharing), the client on core 1;   target: round trip median
+#      <= 150 us. Also measured: the client on the server's core (no wake-up of an idle core per
+#      message), a client that busy-polls its socket (its own wake-up left out), and the server
+#      with a solver thread of its own (--solver-threads 1: a hand-off to it and back per move),
+#      for the ratio.
 #   2. 100 scenes, each dragged at 60 Hz by its own client, 10 s: server with its default threads
-#      (2 network, 2 solver) on both cores, sharing them with the client;
-#      targets: round trip p99 <= 1 ms, no frame backlog (no frame dropped, no move coalesced)
+#      (2, network and solving) on both cores, sharing them with the client;
+#      targets: round trip p99 <= 1 ms, no frame backlog (no frame dropped, no move coalesced).
+#      Also measured with 2 solver threads of its own (--solver-threads 2), for the ratio.
 #   3. 1,000 subscribers on one scene at 30 Hz (one client dragging it at 30 Hz), 10 s: both
 #      cores; reported: delivered frames per subscriber per second, server CPU and memory
 #   4. memory per idle scene: server RSS before and after creating 1,000 scenes;
 #      target: <= 100 KB per scene
-# Writes build-bench-server/{single,scenes100,subscribers1000,idle}.json and the section between
+# Writes build-bench-server/{single,single_same_core,single_busy_client,single_own_solver,
+# scenes100,scenes100_own_solvers,subscribers1000,idle}.json and the section between
 # <!-- server-bench:begin --> and <!-- server-bench:end --> of BENCHMARKS.md (appended when the
 # markers are missing; the rest of the file is left alone).
 #
@@ -60,17 +66,35 @@ run_load() {
 
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 
+single_args=(--connections 1 --scenes 1 --rate 60 --duration "$duration" --warmup 1 --threads 1
+  --spin-us 200 --drain 5)
+start_server 0 --threads 1
+run_load single "$second_core" "${single_args[@]}"
+stop_server
+
+start_server 0 --threads 1
+run_load single_same_core 0 "${single_args[@]}"
+stop_server
+
+start_server 0 --threads 1
+run_load single_busy_client "$second_core" "${single_args[@]}" --busy-poll
+stop_server
+
 start_server 0 --threads 1 --solver-threads 1
-run_load single "$second_core" --connections 1 --scenes 1 --rate 60 --duration "$duration" \
-  --warmup 1 --threads 1 --spin-us 200 --drain 5
+run_load single_own_solver "$second_core" "${single_args[@]}"
+stop_server
+
+scenes_args=(--connections 100 --scenes 100 --rate 60 --duration "$duration" --warmup 1
+  --threads 2 --drain 5)
+start_server "0-$((cores - 1))" --threads 2
+run_load scenes100 "0-$((cores - 1))" "${scenes_args[@]}"
 stop_server
 
 start_server "0-$((cores - 1))" --threads 2 --solver-threads 2
-run_load scenes100 "0-$((cores - 1))" --connections 100 --scenes 100 --rate 60 \
-  --duration "$duration" --warmup 1 --threads 2 --drain 5
+run_load scenes100_own_solvers "0-$((cores - 1))" "${scenes_args[@]}"
 stop_server
 
-start_server "0-$((cores - 1))" --threads 2 --solver-threads 2
+start_server "0-$((cores - 1))" --threads 2
 run_load subscribers1000 "0-$((cores - 1))" --connections 1 --scenes 1 --rate 30 \
   --subscribers 1000 --subscriber-hz 30 --duration "$duration" --warmup 1 --threads 2 --drain 5
 stop_server

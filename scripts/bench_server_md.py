@@ -12,7 +12,8 @@ from machine import busy, compiler, cores, cpu_model, replace_section
 
 md_path, out, load_before, load_after, duration = sys.argv[1:6]
 r = {n: json.load(open(os.path.join(out, n + ".json")))
-     for n in ("single", "scenes100", "subscribers1000", "idle")}
+     for n in ("single", "single_same_core", "single_busy_client", "single_own_solver", "scenes100",
+               "scenes100_own_solvers", "subscribers1000", "idle")}
 
 def us(v):
     return "n/a" if v is None else ("%.0f" % v if v >= 100 else "%.1f" % v)
@@ -67,9 +68,32 @@ def row(name, cpus, x):
         "n/a" if x["frames_dropped"] is None else "%d" % x["frames_dropped"],
         "%.0f%%" % s["cpu_percent"] if "cpu_percent" in s else "n/a",
         "%.1f MB" % (s["rss_bytes"] / 1e6) if s.get("rss_bytes") else "n/a"))
-row("1 client, 60 Hz", "core 0 (1 net + 1 solver thread); client on core 1", single)
-row("100 scenes x 60 Hz", "both (2 net + 2 solver threads), shared with the client", s100)
-row("1 dragger 30 Hz + 1,000 subscribers at 30 Hz", "both, shared with the client", subs)
+row("1 client, 60 Hz", "core 0 (1 thread: network and solving); client on core 1", single)
+row("1 client, 60 Hz, client on the server's core", "core 0 (1 thread), client on core 0",
+    r["single_same_core"])
+row("1 client, 60 Hz, the client busy-polling its socket", "core 0 (1 thread); client on core 1 "
+    "(`--busy-poll`)", r["single_busy_client"])
+row("1 client, 60 Hz, a solver thread of its own", "core 0 (1 network + 1 solver thread); "
+    "client on core 1", r["single_own_solver"])
+row("100 scenes x 60 Hz", "both (2 threads: network and solving), shared with the client", s100)
+row("100 scenes x 60 Hz, solver threads of their own", "both (2 network + 2 solver threads), "
+    "shared with the client", r["scenes100_own_solvers"])
+row("1 dragger 30 Hz + 1,000 subscribers at 30 Hz", "both (2 threads), shared with the client", subs)
+lines.append("")
+def ratio(a, b):
+    return "n/a" if not a or not b else "%.2f" % (a / b)
+def move_mean(x):
+    return ((x.get("server_metrics") or {}).get("move_us") or {}).get("mean")
+own1, own100 = r["single_own_solver"], r["scenes100_own_solvers"]
+lines.append("Ratios in this run, solving on the network threads / on solver threads of their own "
+             "(the hand-off to a solver thread and back that the default avoids): 1 client round "
+             "trip median %s, server part mean %s; 100 scenes round trip median %s, p99 %s, server "
+             "part mean %s." % (
+                 ratio(rt1["p50"], own1["round_trip_us"]["p50"]),
+                 ratio(move_mean(single), move_mean(own1)),
+                 ratio(rt100["p50"], own100["round_trip_us"]["p50"]),
+                 ratio(rt100["p99"], own100["round_trip_us"]["p99"]),
+                 ratio(move_mean(s100), move_mean(own100))))
 lines.append("")
 lines.append("| target | measured | ratio to target | status |")
 lines.append("|---|---:|---:|---|")

@@ -2,10 +2,12 @@
 // (subprotocol stance.v1), /healthz and /metrics on one port; restores its scenes from the data
 // directory and creates the scene "default" with the default figure when there is none.
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <boost/asio/io_context.hpp>
 
 #include "common/check.hpp"
 #include "net/metrics.hpp"
@@ -38,7 +40,7 @@ int main(int argc, char** argv) {
   std::string data_dir = scenes.data_dir.string();
   std::string static_dir;
   std::string log_level = "info";
-  int solver_threads = 2;
+  int solver_threads = 0;
   double idle_seconds = 30.0;
 
   CLI::App app{"stance-server: interactive posing of human figures (Phillips & Badler 1991)"};
@@ -47,11 +49,14 @@ int main(int argc, char** argv) {
   app.add_option("--port", net.port, "TCP port; 0 picks a free one")
       ->check(within(0, 65535))
       ->capture_default_str();
-  app.add_option("--threads", net.threads, "network I/O threads")
+  app.add_option("--threads", net.threads,
+                 "network threads (which also solve the scenes, unless --solver-threads)")
       ->check(within(1, 256))
       ->capture_default_str();
-  app.add_option("--solver-threads", solver_threads, "threads solving scenes")
-      ->check(within(1, 256))
+  app.add_option("--solver-threads", solver_threads,
+                 "threads of their own solving the scenes; 0 = solve on the network threads, "
+                 "with no hand-off between threads")
+      ->check(within(0, 256))
       ->capture_default_str();
   app.add_option("--data-dir", data_dir, "where scenes are journaled (created if missing)")
       ->capture_default_str();
@@ -111,8 +116,23 @@ int main(int argc, char** argv) {
     scenes.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
     scenes.on_move = [&metrics](double s) { metrics.move_seconds.observe(s); };
     scenes.on_error = [&metrics](int code) { metrics.count_error(code); };
+    // With no solver threads of their own, the scenes run on the network threads' context.
+    boost::asio::io_context context;
+    if (solver_threads == 0) scenes.io_context = &context;
     stance::SceneService service(scenes);
-    stance::net::Server server(net, service, metrics);
+    // However this scope ends, the context is stopped (by then no thread runs it) before the
+    // service goes, which then journals what is left itself instead of waiting for a thread.
+    struct StopContext {
+      boost::asio::io_context& context;
+      ~StopContext() { context.stop(); }
+    } stop_context{context};
+    std::optional<stance::net::Server> server_storage;
+    if (solver_threads == 0) {
+      server_storage.emplace(net, service, metrics, context);
+    } else {
+      server_storage.emplace(net, service, metrics);
+    }
+    stance::net::Server& server = *server_storage;
     server.start();
     spdlog::info(
         "stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "

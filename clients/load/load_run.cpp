@@ -269,7 +269,15 @@ class Run {
 
   void start_threads() {
     work_.emplace(asio::make_work_guard(ioc_));
-    for (int i = 0; i < config_.threads; ++i) threads_.emplace_back([this] { ioc_.run(); });
+    for (int i = 0; i < config_.threads; ++i) {
+      threads_.emplace_back([this] {
+        if (!config_.busy_poll) {
+          ioc_.run();
+          return;
+        }
+        while (!ioc_.stopped()) ioc_.poll();
+      });
+    }
   }
 
   void stop_threads() {

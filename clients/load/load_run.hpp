@@ -38,6 +38,10 @@ struct LoadConfig {
   double radius = 0.1;          ///< drag circle radius, m
   double period = 2.0;          ///< s per revolution of the drag circle
   double spin_us = 0.0;  ///< busy-wait this long before each intended send time (timer jitter)
+  /// Poll the sockets in a busy loop instead of sleeping until one is ready: the client's own
+  /// wake-up (of its thread, and of an idle core) is left out of the round trips it measures.
+  /// Each client thread then keeps its core busy for the whole run.
+  bool busy_poll = false;
   double probe_interval = 0.05;  ///< s between scene.get anchors of one scene, at least
   double drain = 2.0;            ///< s after the window to wait for the last frames
   int server_pid = 0;            ///< the server's process, for CPU and memory (0: unknown)

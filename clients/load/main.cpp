@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   app.add_option("--spin-us", c.spin_us,
                  "busy-wait this many us before each send instead of trusting the timer")
       ->capture_default_str();
+  app.add_flag("--busy-poll", c.busy_poll,
+               "poll the sockets in a busy loop (each client thread keeps its core busy), so that "
+               "the client's own wake-ups are not part of the round trips");
   app.add_option("--probe-interval", c.probe_interval,
                  "s between scene.get anchors of one scene, at least")
       ->capture_default_str();

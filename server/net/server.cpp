@@ -25,8 +25,11 @@ namespace asio = boost::asio;
 
 class Server::Impl {
  public:
-  Impl(ServerConfig config, Service& service, Metrics& metrics)
-      : state_(std::make_shared<ServerState>(std::move(config), service, metrics)) {}
+  Impl(ServerConfig config, Service& service, Metrics& metrics, asio::io_context* shared)
+      : state_(std::make_shared<ServerState>(std::move(config), service, metrics)) {
+    if (shared == nullptr) own_.emplace();
+    ioc_ = shared != nullptr ? shared : &*own_;
+  }
 
   ~Impl() { stop(); }
 
@@ -127,13 +130,18 @@ class Server::Impl {
       ioc_->stop();
       for (std::thread& thread : threads_) thread.join();
       threads_.clear();
+      // A shared context outlives the server, and the Service may be gone when it destroys the
+      // handlers that hold the abandoned sessions: tell the Service of them now.
+      if (!own_) {
+        for (const auto& session : state_->websocket_sessions()) session->abandon();
+      }
     }
     // No Peer call may post into the io_context from now on; then destroy what it still holds
     // (abandoned sessions tell the Service of their disconnect as they go).
     state_->retire();
     signals_.reset();
     listener_.reset();
-    ioc_.reset();
+    own_.reset();
     finished_ = true;
     if (started_) spdlog::info("server stopped");
   }
@@ -145,7 +153,8 @@ class Server::Impl {
   }
 
   std::shared_ptr<ServerState> state_;
-  std::optional<asio::io_context> ioc_{std::in_place};
+  std::optional<asio::io_context> own_;  ///< the context, unless a shared one was given
+  asio::io_context* ioc_ = nullptr;      ///< the one the connections run on
   std::shared_ptr<Listener> listener_;
   std::optional<asio::signal_set> signals_;
   std::vector<std::thread> threads_;
@@ -161,7 +170,13 @@ class Server::Impl {
 
 Server::Server(ServerConfig config, Service& service, Metrics& metrics) {
   validate(config);
-  impl_ = std::make_unique<Impl>(std::move(config), service, metrics);
+  impl_ = std::make_unique<Impl>(std::move(config), service, metrics, nullptr);
+}
+
+Server::Server(ServerConfig config, Service& service, Metrics& metrics,
+               boost::asio::io_context& shared) {
+  validate(config);
+  impl_ = std::make_unique<Impl>(std::move(config), service, metrics, &shared);
 }
 
 Server::~Server() = default;

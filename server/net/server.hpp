@@ -18,6 +18,10 @@
 #include "net/server_config.hpp"
 #include "net/service.hpp"
 
+namespace boost::asio {
+class io_context;
+}
+
 namespace stance::net {
 
 class Server {
@@ -25,6 +29,11 @@ class Server {
   /// Checks `config` (validate(): throws FieldError naming the bad field). `service` and
   /// `metrics` must outlive the Server.
   Server(ServerConfig config, Service& service, Metrics& metrics);
+  /// The same on a context shared with the Service (which then runs its work on the server's
+  /// threads: a request is handled where it was read, with no hand-off between threads). The
+  /// server runs `config.threads` threads on `shared` and stops it when it stops; `shared` must
+  /// outlive the Server, and is left for its owner to destroy.
+  Server(ServerConfig config, Service& service, Metrics& metrics, boost::asio::io_context& shared);
   /// Stops (as stop()) if still running.
   ~Server();
   Server(const Server&) = delete;

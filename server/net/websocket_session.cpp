@@ -425,6 +425,16 @@ void WebsocketSession::on_close(beast::error_code ec) {
   if (too_big_) finish(websocket::error::message_too_big);
 }
 
+void WebsocketSession::abandon() {
+  if (!accepted_ || finished_) return;
+  finished_ = true;
+  try {
+    state_->service().on_disconnect(peer_);
+  } catch (const std::exception& e) {
+    spdlog::error("connection {}: Service::on_disconnect threw: {}", id_, e.what());
+  }
+}
+
 void WebsocketSession::finish(beast::error_code ec) {
   if (finished_) return;
   finished_ = true;

@@ -46,6 +46,10 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   /// Any thread: close with `code` and `reason` after writing what is queued (stop() uses 1001
   /// going away). A session still in its handshake is simply dropped.
   void close(boost::beast::websocket::close_code code, std::string reason);
+  /// Once no thread runs the context (the server's stop, on a shared context): a session that
+  /// did not close in time tells the Service of its end now instead of when the context destroys
+  /// it, which may be after the Service is gone.
+  void abandon();
 
  private:
   using Stream = boost::beast::websocket::stream<boost::beast::tcp_stream>;

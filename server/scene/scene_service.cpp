@@ -7,8 +7,11 @@
 #include <mutex>
 #include <optional>
 #include <shared_mutex>
+#include <stdexcept>
 
 #include <spdlog/spdlog.h>
+#include <boost/asio/any_io_executor.hpp>
+#include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
@@ -57,14 +60,14 @@ std::string scene_param(const json& params) {
 
 // One scene with its strand and timers; every member is touched only on `strand`.
 struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
-  SceneEntry(asio::thread_pool& pool, std::unique_ptr<Scene> s)
+  SceneEntry(const asio::any_io_executor& executor, std::unique_ptr<Scene> s)
       : scene(std::move(s)),
-        strand(asio::make_strand(pool)),
+        strand(asio::make_strand(executor)),
         frame_timer(strand),
         journal_timer(strand),
         tick_timer(strand) {}
   std::unique_ptr<Scene> scene;
-  asio::strand<asio::thread_pool::executor_type> strand;
+  asio::strand<asio::any_io_executor> strand;
   asio::steady_timer frame_timer;
   bool frame_timer_armed = false;
   asio::steady_timer journal_timer;
@@ -85,12 +88,25 @@ struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
 };
 
 struct SceneService::Impl {
-  explicit Impl(SceneServiceConfig c)
-      : config(std::move(c)), pool(static_cast<std::size_t>(std::max(1, config.threads))) {}
+  explicit Impl(SceneServiceConfig c) : config(std::move(c)) {
+    if (config.threads > 0) {
+      pool.emplace(static_cast<std::size_t>(config.threads));
+    } else if (config.io_context == nullptr) {
+      throw std::invalid_argument("SceneServiceConfig: threads 0 needs an io_context");
+    }
+  }
+
+  asio::any_io_executor executor() {
+    if (pool) return pool->get_executor();
+    return config.io_context->get_executor();
+  }
+  // Whether queued work can still run: false once a shared context has been stopped (the
+  // server's shutdown), when only the stopping thread is left.
+  bool running() const { return pool || !config.io_context->stopped(); }
 
   SceneServiceConfig config;
-  asio::thread_pool pool;
-  mutable std::shared_mutex mutex;  // guards `scenes`
+  std::optional<asio::thread_pool> pool;  ///< the service's own threads, when it has any
+  mutable std::shared_mutex mutex;        // guards `scenes`
   std::map<std::string, std::shared_ptr<SceneEntry>> scenes;
   std::atomic<std::uint64_t> next_scene{2};
   std::atomic<std::uint64_t> next_subscription{1};
@@ -157,7 +173,7 @@ struct SceneService::Impl {
   }
 
   std::shared_ptr<SceneEntry> add(std::unique_ptr<Scene> scene) {
-    auto entry = std::make_shared<SceneEntry>(pool, std::move(scene));
+    auto entry = std::make_shared<SceneEntry>(executor(), std::move(scene));
     std::unique_lock lock(mutex);
     scenes[entry->scene->id] = entry;
     return entry;
@@ -810,8 +826,10 @@ SceneService::SceneService(SceneServiceConfig config)
 
 SceneService::~SceneService() {
   flush();
-  impl_->pool.stop();
-  impl_->pool.join();
+  if (impl_->pool) {
+    impl_->pool->stop();
+    impl_->pool->join();
+  }
 }
 
 void SceneService::flush() {
@@ -821,6 +839,10 @@ void SceneService::flush() {
     for (const auto& [id, e] : impl_->scenes) entries.push_back(e);
   }
   for (const auto& e : entries) {
+    if (!impl_->running()) {  // nothing else can touch the scene now
+      Impl::journal_now(*e);
+      continue;
+    }
     std::promise<void> done;
     auto future = done.get_future();
     asio::post(e->strand, [&e, &done] {

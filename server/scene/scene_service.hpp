@@ -1,7 +1,8 @@
 #pragma once
 /// SceneService: the protocol's methods over many scenes. Scenes live in a registry; every
 /// request naming a scene runs on that scene's strand (edits and solves of one scene are
-/// serialised, different scenes solve in parallel on the service's thread pool). `goal.move`s
+/// serialised, different scenes solve in parallel: on the service's own threads, or on the
+/// threads of a context it is given, such as the network server's). `goal.move`s
 /// that arrive while a solve runs are coalesced: the next solve takes the latest goal of each
 /// constraint, once. Every accepted edit is journaled — synced before its response — and the
 /// scenes are restored from the data directory on start. After each solve the scene's frame is
@@ -13,13 +14,24 @@
 
 #include "net/service.hpp"
 
+namespace boost::asio {
+class io_context;
+}
+
 namespace stance {
 
 struct SceneServiceConfig {
   std::filesystem::path data_dir = "stance-data";  ///< scenes/<id>/{snapshot.json,journal.jsonl}
-  int threads = 2;                                 ///< solver threads (strands run on these)
-  std::size_t max_scenes = 1000;                   ///< scene.create beyond this: limit_exceeded
-  double max_frame_hz = 120.0;                     ///< cap on a subscription's max_hz
+  /// Solver threads of the service's own (the strands run on these), or 0: the strands run on
+  /// `io_context`, whose threads — the network server's, sharing it — then read a request,
+  /// solve it and write its frame without handing it from thread to thread.
+  int threads = 2;
+  /// With threads 0: the context to run on. Its owner keeps it alive as long as the service,
+  /// and has it running or stopped when the service is destroyed (which journals what is left:
+  /// on a running context through the strands, on a stopped one by itself).
+  boost::asio::io_context* io_context = nullptr;
+  std::size_t max_scenes = 1000;  ///< scene.create beyond this: limit_exceeded
+  double max_frame_hz = 120.0;    ///< cap on a subscription's max_hz
   double tick_hz = 60.0;  ///< how often a playing scene advances its clock and sends a frame
   /// The solver's wall-clock cap per solve, s. A solve the cap (or the iteration cap) cuts short
   /// is continued: the scene keeps solving the same goals, a pass at a time between other work,
@@ -41,7 +53,8 @@ class SceneService final : public net::Service {
  public:
   /// Restores every scene under config.data_dir (creating the directory when missing) and
   /// creates the scene "default" with the default figure when there is none. Throws
-  /// StorageError when the directory cannot be used.
+  /// StorageError when the directory cannot be used, std::invalid_argument for threads 0
+  /// without an io_context.
   explicit SceneService(SceneServiceConfig config);
   ~SceneService() override;
   SceneService(const SceneService&) = delete;
@@ -53,7 +66,9 @@ class SceneService final : public net::Service {
   net::Json hello() const override;
   std::size_t scene_count() const override;
 
-  /// Journals whatever goal moves are not yet on disk and waits for queued work (shutdown).
+  /// Journals whatever goal moves are not yet on disk and waits for queued work (shutdown). On a
+  /// shared context that has been stopped it journals them itself: call it only then from the
+  /// thread that stopped it.
   void flush();
 
  private:

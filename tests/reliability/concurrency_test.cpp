@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <boost/asio/io_context.hpp>
 
 #include "net/metrics.hpp"
 #include "net/server.hpp"
@@ -147,13 +148,20 @@ void client_life(std::uint16_t port, const std::vector<std::string>& scenes, std
   }
 }
 
-TEST(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
-  const fs::path dir = test::temp_dir("concurrency");
+// Run both ways the server can be built: the scenes on solver threads of their own, and on the
+// network threads (the context shared, the default of stance-server).
+class ConcurrencyTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
+  const bool shared = GetParam();
+  const fs::path dir = test::temp_dir(shared ? "concurrency-shared" : "concurrency");
   {
     net::Metrics metrics;
+    boost::asio::io_context context;
     SceneServiceConfig sc;
     sc.data_dir = dir;
-    sc.threads = 2;
+    sc.threads = shared ? 0 : 2;
+    sc.io_context = shared ? &context : nullptr;
     sc.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
     sc.on_move = [&metrics](double s) { metrics.move_seconds.observe(s); };
     sc.on_error = [&metrics](int code) { metrics.count_error(code); };
@@ -162,7 +170,13 @@ TEST(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
     nc.port = 0;
     nc.threads = 2;
     nc.rate_limit_per_second = 0;
-    net::Server server(nc, service, metrics);
+    std::optional<net::Server> storage;
+    if (shared) {
+      storage.emplace(nc, service, metrics, context);
+    } else {
+      storage.emplace(nc, service, metrics);
+    }
+    net::Server& server = *storage;
     server.start();
 
     std::vector<std::string> scenes = {"default"};
@@ -206,16 +220,21 @@ TEST(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
     EXPECT_EQ(tally.duplicate_answers, 0);
     EXPECT_EQ(tally.out_of_order, 0);
     EXPECT_GT(tally.frames, 0);
-    std::cout << "reliability-result concurrency clients=" << kThreads * kClientsEach
-              << " threads=" << kThreads << " requests=" << tally.requests
-              << " answered=" << tally.answered << " frames=" << tally.frames
-              << " abrupt_disconnects=" << tally.disconnects << " errors=" << tally.errors
-              << std::endl;
+    std::cout << "reliability-result concurrency" << (shared ? "-shared" : "")
+              << " clients=" << kThreads * kClientsEach << " threads=" << kThreads
+              << " requests=" << tally.requests << " answered=" << tally.answered
+              << " frames=" << tally.frames << " abrupt_disconnects=" << tally.disconnects
+              << " errors=" << tally.errors << std::endl;
     server.stop();
     service.flush();
   }
   fs::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(Threads, ConcurrencyTest, ::testing::Values(false, true),
+                         [](const auto& info) {
+                           return info.param ? "SharedWithTheNetwork" : "SolverThreadsOfTheirOwn";
+                         });
 
 }  // namespace
 }  // namespace stance

@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
 
 #include "common/check.hpp"
 #include "net/rpc.hpp"
@@ -652,6 +654,43 @@ TEST_F(ServerTest, StopClosesClientsWith1001) {
   EXPECT_EQ(h->metrics.connections.load(), 0);
   h->server->stop();  // idempotent
   h.reset();          // checks every on_connect had exactly one on_disconnect
+}
+
+// On a context shared with the Service (stance-server's default), the server runs its threads
+// on it and stops them, but leaves the context to its owner; a client that never answers the
+// closing handshake is abandoned at the shutdown timeout and the Service still hears of it once,
+// before stop() returns (later, when the owner destroys the context, the Service may be gone).
+TEST_F(ServerTest, OnASharedContextStopLeavesTheContextAndEveryPeerIsToldOnce) {
+  Metrics metrics;
+  FakeService service(metrics);
+  boost::asio::io_context context;
+  ServerConfig config;
+  config.bind_address = "127.0.0.1";
+  config.port = 0;
+  config.shutdown_timeout = 300ms;
+  Server server(config, service, metrics, context);
+  server.start();
+  const std::string url = "ws://127.0.0.1:" + std::to_string(server.port()) + "/ws";
+  WsClient answering, silent;
+  ASSERT_TRUE(answering.connect(url).accepted);
+  ASSERT_TRUE(silent.connect(url).accepted);
+  const auto h = answering.receive_until_method("server.hello");
+  ASSERT_TRUE(h);
+  EXPECT_EQ((*answering.call("echo", {{"ok", 1}}))["result"]["ok"], 1);
+  ASSERT_TRUE(silent.receive_until_method("server.hello"));
+  // `silent` reads nothing from now on, so it never answers the server's close frame.
+  std::thread stopper([&] { server.stop(); });
+  EXPECT_TRUE(answering.wait_closed(2000ms));
+  EXPECT_EQ(answering.close_code(), 1001);
+  stopper.join();
+  service.expect_balanced();
+  // The context is stopped, not destroyed: its owner can still run work on it.
+  EXPECT_TRUE(context.stopped());
+  bool ran = false;
+  context.restart();
+  boost::asio::post(context, [&] { ran = true; });
+  context.poll();
+  EXPECT_TRUE(ran);
 }
 
 TEST_F(ServerTest, ATakenPortIsAClearError) {

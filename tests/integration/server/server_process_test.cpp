@@ -93,11 +93,11 @@ TEST_F(ServerProcessTest, ErrorsOverTheWireChangeNothingAndTheServerCarriesOn) {
 
 TEST_F(ServerProcessTest, ABadFlagIsRefusedByNameAndTheServerDoesNotStart) {
   const std::vector<std::vector<std::string>> bad = {
-      {"--solve-time-cap", "0"}, {"--solve-time-cap", "nan"}, {"--solve-time-cap", "11"},
-      {"--idle-timeout", "nan"}, {"--idle-timeout", "-5"},    {"--max-message", "-1"},
-      {"--solver-threads", "0"}, {"--threads", "0"},          {"--rate-limit", "inf"},
-      {"--max-scenes", "0"},     {"--port", "70000"},         {"--log-level", "loud"},
-      {"--tick-hz", "0"},        {"--tick-hz", "nan"},        {"--max-queued-bytes", "1e13"}};
+      {"--solve-time-cap", "0"},  {"--solve-time-cap", "nan"}, {"--solve-time-cap", "11"},
+      {"--idle-timeout", "nan"},  {"--idle-timeout", "-5"},    {"--max-message", "-1"},
+      {"--solver-threads", "-1"}, {"--threads", "0"},          {"--rate-limit", "inf"},
+      {"--max-scenes", "0"},      {"--port", "70000"},         {"--log-level", "loud"},
+      {"--tick-hz", "0"},         {"--tick-hz", "nan"},        {"--max-queued-bytes", "1e13"}};
   for (const auto& flag : bad) {
     const test::ProgramExit run = test::run_program(
         {STANCE_SERVER_BINARY, "--port", "0", "--data-dir", dir.string(), flag[0], flag[1]});

@@ -7,9 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
 
 #include "fake_peer.hpp"
 #include "net/rpc.hpp"
@@ -488,6 +492,55 @@ TEST_F(SceneServiceTest, ScenesAreCreatedWithTheirOwnFigureAndDeleted) {
   c.result("scene.delete", {{"scene", id}});
   EXPECT_EQ(error_code(c.call("scene.get", {{"scene", id}})), rpc::code::kUnknownScene);
   EXPECT_FALSE(fs::exists(dir / "scenes" / id));
+}
+
+// With no threads of its own, the service runs on the context it is given (stance-server shares
+// the network's): every solve on the thread running that context. Once the context has stopped,
+// destroying the service journals the drag itself (goal moves are journaled in batches, not
+// before each frame), so a restart finds the drag's last goal.
+TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatContextStops) {
+  service.reset();
+  boost::asio::io_context context;
+  auto guard = boost::asio::make_work_guard(context);
+  std::thread runner([&] { context.run(); });
+  std::mutex mutex;
+  std::set<std::thread::id> solved_on;
+  SceneServiceConfig config;
+  config.data_dir = dir;
+  config.threads = 0;
+  config.io_context = &context;
+  config.on_solve = [&](double) {
+    std::lock_guard lock(mutex);
+    solved_on.insert(std::this_thread::get_id());
+  };
+  auto shared = std::make_unique<SceneService>(config);
+  json goal;
+  std::uint64_t constraint = 0;
+  {
+    Client c(*shared, 1);
+    const json hand = c.site("right_palm");
+    constraint = c.add_goal("right_palm", hand);
+    for (int i = 1; i <= 5; ++i) {
+      goal = offset(hand, 0.0, 0.02 * i, 0.01 * i);
+      c.move_goal(constraint, goal);
+    }
+    settle(c);
+    EXPECT_LT(dist(c.site("right_palm"), goal), 2e-3);
+  }
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_EQ(solved_on, std::set<std::thread::id>{runner.get_id()});
+  }
+  guard.reset();
+  context.stop();
+  runner.join();
+  shared.reset();  // the context is stopped: journals by itself, without waiting for a thread
+
+  service = make_service(dir);
+  Client c(*service, 2);
+  const json constraints = c.result("constraint.list", {{"scene", "default"}})["constraints"];
+  ASSERT_EQ(constraints.size(), 1u);
+  EXPECT_LT(dist(constraints[0]["target"]["position"], goal), 1e-12) << constraints.dump();
 }
 
 TEST_F(SceneServiceTest, EveryAcknowledgedEditSurvivesARestartExactly) {
