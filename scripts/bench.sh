@@ -12,15 +12,15 @@ repetitions=5
 ./scripts/install-deps.sh
 cmake -S . -B build-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTANCE_BUILD_TESTS=OFF >/dev/null
 cmake --build build-bench --target stance_bench_kinematics stance_bench_solver stance_bench_behavior \
-  stance_bench_timeline
+  stance_bench_timeline stance_bench_scene
 out=build-bench/results
 mkdir -p "$out"
-for b in kinematics solver behavior timeline; do
+for b in kinematics solver behavior timeline scene; do
   # One core, as the targets say; taskset keeps the run from hopping between the two.
   taskset -c 0 "build-bench/bench/stance_bench_$b" --benchmark_min_time="$min_time" \
     --benchmark_repetitions="$repetitions" --benchmark_report_aggregates_only=true \
     --benchmark_format=json --benchmark_out="$out/$b.json" --benchmark_out_format=json >/dev/null
 done
 python3 scripts/benchmarks_md.py "$out/kinematics.json" "$out/solver.json" "$out/behavior.json" \
-  "$out/timeline.json"
+  "$out/timeline.json" "$out/scene.json"
 echo "wrote BENCHMARKS.md"

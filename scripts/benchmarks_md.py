@@ -130,6 +130,8 @@ def main():
         runs = by_name(load(path))
         if "BM_TimelinePlayFrame" in runs:
             timeline_section(w, runs)
+        if "BM_FrameText/segments:0" in runs:
+            frame_section(w, runs)
     # The server section (scripts/bench-server.sh) is another script's: kept as it stands.
     text = "\n".join(lines) + "\n"
     server = kept_section(OUT, SERVER_BEGIN, SERVER_END)
@@ -184,6 +186,23 @@ def timeline_section(w, runs):
     w(f"Frames converged: {100 * play['converged_fraction']:.1f}% (the rest are the frames where two")
     w("actions on one site conflict by design, e.g. the overlapping head aims: the solve reaches their")
     w(f"compromise and stops at the iteration cap); max balance error {play['max_balance_error_mm']:.2f} mm.")
+    w("")
+
+
+def frame_section(w, runs):
+    w("## Writing a frame (issue #5)")
+    w("")
+    w("The `frame` notification of a solved, bent-over default figure, written as JSON text")
+    w("directly (`frame_text`, what the server sends after each solve) and, as the baseline, built as")
+    w("a nlohmann::json tree and dumped (what it did before).")
+    w("")
+    w("| fields | bytes | direct (us) | tree + dump (us) | direct / tree |")
+    w("|---|---:|---:|---:|---:|")
+    for arg, label in (("0", "default (root, q, com, balance, support polygon, solve)"),
+                       ("1", "default + every segment's pose (the viewer's)")):
+        d, t = runs[f"BM_FrameText/segments:{arg}"], runs[f"BM_FrameJsonTree/segments:{arg}"]
+        w(f"| {label} | {d['bytes']:.0f} | {d['real_time']:.2f} | {t['real_time']:.2f} | "
+          f"{d['real_time'] / t['real_time']:.2f} |")
     w("")
 
 

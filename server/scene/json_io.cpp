@@ -106,11 +106,16 @@ Mat3 quaternion(const Json& value, const std::string& field) {
 
 Json to_json(const Vec3& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
-Json quaternion_json(const Mat3& R) {
+Eigen::Vector4d quaternion_xyzw(const Mat3& R) {
   Eigen::Quaterniond q(R);
   q.normalize();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  return Json::array({q.x(), q.y(), q.z(), q.w()});
+  return q.coeffs();  // Eigen stores x, y, z, w
+}
+
+Json quaternion_json(const Mat3& R) {
+  const Eigen::Vector4d q = quaternion_xyzw(R);
+  return Json::array({q[0], q[1], q[2], q[3]});
 }
 
 }  // namespace stance::io

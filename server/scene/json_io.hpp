@@ -46,5 +46,7 @@ Mat3 quaternion(const Json& value, const std::string& field);
 Json to_json(const Vec3& v);
 /// [x, y, z, w] of a rotation matrix.
 Json quaternion_json(const Mat3& R);
+/// The unit quaternion of R with w >= 0, as quaternion_json writes it: [x, y, z, w].
+Eigen::Vector4d quaternion_xyzw(const Mat3& R);
 
 }  // namespace stance::io

@@ -1,12 +1,16 @@
 #include "scene/scene.hpp"
 
+#include <cmath>
 #include <map>
 #include <mutex>
+#include <span>
+#include <string>
 #include <unordered_map>
 
 #include "behavior/manipulations.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "scene/json_io.hpp"
+#include "scene/json_writer.hpp"
 
 namespace stance {
 
@@ -54,16 +58,6 @@ SceneState initial_state(const SceneFigure& figure, std::string name) {
   return s;
 }
 
-namespace {
-
-json floor_points(const std::vector<FloorPoint>& points) {
-  json out = json::array();
-  for (const FloorPoint& p : points) out.push_back(json::array({p.x(), 0.0, p.y()}));
-  return out;
-}
-
-}  // namespace
-
 void update_shown(Scene& scene) {
   if (scene.clock.mode != ClockMode::kRunning) {
     scene.shown = nullptr;
@@ -82,46 +76,96 @@ void update_shown(Scene& scene) {
   scene.shown = &evaluate(*scene.playback, scene.state.timeline, scene.clock.t);
 }
 
-json frame_json(const Scene& scene, const FrameFields& fields) {
+std::string frame_text(const Scene& scene, const FrameFields& fields) {
   const Model& model = scene.figure->model;
   const Data& d = scene.shown_data();
   const PostureReport& r = scene.shown_report();
-  const double t = scene.clock.t;
-  json f{{"scene", scene.id}, {"seq", scene.frame_seq}, {"t", t}, {"rev", scene.state.rev}};
+  const auto vec3 = [](JsonWriter& w, const Vec3& v) { w.numbers({v.x(), v.y(), v.z()}); };
+  std::string text;
+  text.reserve(fields.segments ? 8192 : 2048);
+  JsonWriter w(text);
+  // Members in name order, as nlohmann::json writes an object.
+  w.begin_object();
+  if (fields.balance) {
+    w.key("balance");
+    w.begin_object();
+    w.key("error");
+    w.number(r.balance_error);
+    w.key("inside");
+    w.boolean(r.support.com_inside);
+    w.key("margin");
+    w.number(std::isfinite(r.support.margin) ? r.support.margin : -1.0);
+    w.key("point");
+    vec3(w, r.balance_point);
+    w.end_object();
+  }
+  if (fields.com) {
+    w.key("com");
+    vec3(w, d.p_W_com);
+  }
+  if (fields.q) {
+    w.key("q");
+    w.numbers(std::span<const double>(d.q.data(), static_cast<std::size_t>(d.q.size())));
+  }
+  w.key("rev");
+  w.number(scene.state.rev);
   if (fields.root) {
     // The model's root segment in world: with q, all a client needs to place every segment.
     const Pose& X = d.X_WS[model.root_segment];
-    f["root"] = {{"position", io::to_json(X.p)}, {"orientation", io::quaternion_json(X.R)}};
+    const Eigen::Vector4d q = io::quaternion_xyzw(X.R);
+    w.key("root");
+    w.begin_object();
+    w.key("orientation");
+    w.numbers({q[0], q[1], q[2], q[3]});
+    w.key("position");
+    vec3(w, X.p);
+    w.end_object();
   }
+  w.key("scene");
+  w.string(scene.id);
   if (fields.segments) {
-    json segments = json::array();
+    w.key("segments");
+    w.begin_array();
     for (int s = 0; s < model.nsegments(); ++s) {
       const Pose& X = d.X_WS[s];
-      const json q = io::quaternion_json(X.R);
-      segments.push_back(json::array({X.p.x(), X.p.y(), X.p.z(), q[0], q[1], q[2], q[3]}));
+      const Eigen::Vector4d q = io::quaternion_xyzw(X.R);
+      w.numbers({X.p.x(), X.p.y(), X.p.z(), q[0], q[1], q[2], q[3]});
     }
-    f["segments"] = std::move(segments);
+    w.end_array();
   }
-  if (fields.q) f["q"] = std::vector<double>(d.q.data(), d.q.data() + d.q.size());
-  if (fields.com) f["com"] = io::to_json(d.p_W_com);
-  if (fields.balance) {
-    f["balance"] = {{"point", io::to_json(r.balance_point)},
-                    {"inside", r.support.com_inside},
-                    {"margin", std::isfinite(r.support.margin) ? r.support.margin : -1.0},
-                    {"error", r.balance_error}};
-  }
-  if (fields.support_polygon) f["support_polygon"] = floor_points(r.support.vertices);
+  w.key("seq");
+  w.number(scene.frame_seq);
   if (fields.solve) {
-    f["solve"] = {{"status", to_string(r.solve.status)},
-                  {"iterations", r.solve.iterations},
-                  {"outer_iterations", r.balance_iterations},
-                  {"restart", !r.restarted     ? "none"
-                              : r.restart_kept ? "kept"
-                                               : "discarded"},
-                  {"energy", r.solve.energy},
-                  {"micros", r.solve.seconds * 1e6}};
+    w.key("solve");
+    w.begin_object();
+    w.key("energy");
+    w.number(r.solve.energy);
+    w.key("iterations");
+    w.number(r.solve.iterations);
+    w.key("micros");
+    w.number(r.solve.seconds * 1e6);
+    w.key("outer_iterations");
+    w.number(r.balance_iterations);
+    w.key("restart");
+    w.plain_string(!r.restarted ? "none" : r.restart_kept ? "kept" : "discarded");
+    w.key("status");
+    w.plain_string(to_string(r.solve.status));
+    w.end_object();
   }
-  return f;
+  if (fields.support_polygon) {
+    w.key("support_polygon");
+    w.begin_array();
+    for (const FloorPoint& p : r.support.vertices) w.numbers({p.x(), 0.0, p.y()});
+    w.end_array();
+  }
+  w.key("t");
+  w.number(scene.clock.t);
+  w.end_object();
+  return text;
+}
+
+json frame_json(const Scene& scene, const FrameFields& fields) {
+  return json::parse(frame_text(scene, fields));
 }
 
 }  // namespace stance

@@ -95,7 +95,10 @@ void user_goals(const SceneState& state, std::vector<Constraint>& goals);
 const PostureReport& solve_scene(const SceneFigure& figure, const SceneState& state, Data& data,
                                  const SolverOptions& options);
 
-/// The `frame` notification's params (without `subscription`) for the posture on display.
+/// The `frame` notification's params (without `subscription`) for the posture on display, as
+/// JSON text: an object whose members are in name order (as nlohmann::json writes them).
+std::string frame_text(const Scene& scene, const FrameFields& fields);
+/// The same parsed (for responses that embed a frame).
 nlohmann::json frame_json(const Scene& scene, const FrameFields& fields);
 
 /// Brings what is shown up to date with the clock: while it runs, evaluates the timeline at

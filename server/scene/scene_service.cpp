@@ -335,7 +335,7 @@ struct SceneService::Impl {
       for (auto& [fields, text] : bodies) {
         if (std::memcmp(fields, &f, sizeof f) == 0) return text;
       }
-      std::string text = frame_json(scene, f).dump();
+      std::string text = frame_text(scene, f);
       bodies.emplace_back(&f, std::move(text));
       return bodies.back().second;
     };

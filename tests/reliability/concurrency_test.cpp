@@ -232,8 +232,8 @@ TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, ConcurrencyTest, ::testing::Values(false, true),
-                         [](const auto& info) {
-                           return info.param ? "SharedWithTheNetwork" : "SolverThreadsOfTheirOwn";
+                         [](const ::testing::TestParamInfo<bool>& param) {
+                           return param.param ? "SharedWithTheNetwork" : "SolverThreadsOfTheirOwn";
                          });
 
 }  // namespace

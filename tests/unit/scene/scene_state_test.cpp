@@ -3,11 +3,13 @@
 #include <random>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "behavior/manipulations.hpp"
 #include "common/check.hpp"
+#include "scene/json_io.hpp"
 #include "scene/scene.hpp"
 
 namespace stance {
@@ -119,6 +121,86 @@ TEST(Frame, SaysWhetherTheSolveWasTriedAgainFromRest) {
   }
   EXPECT_EQ(seen.count("none"), 1u);
   EXPECT_EQ(seen.count("kept"), 1u);
+}
+
+// The frame text (written directly, not through a JSON tree): valid JSON with the members in name
+// order as nlohmann::json writes them, every number reading back as exactly the double it was,
+// each field set giving exactly its members, and a scene name escaped.
+TEST(Frame, TextIsExactJsonInNameOrderForEveryFieldSet) {
+  const auto figure = scene_figure(HumanParameters{});
+  const Model& model = figure->model;
+  Scene scene("a \"quoted\" name\n", figure, initial_state(*figure, "test"));
+  apply_posture(model, scene.state.posture, scene.data);
+  bend_torso(scene.state.behaviors, SpineBend{0.3, 0.1, 0.05}, spine_distribution("whole_spine"));
+  scene.report = solve_scene(*figure, scene.state, scene.data, SolverOptions{});
+  scene.frame_seq = 41;
+  scene.state.rev = 7;
+  const Data& d = scene.data;
+  for (int mask = 0; mask < 128; ++mask) {
+    FrameFields f;
+    f.root = mask & 1, f.q = mask & 2, f.com = mask & 4, f.balance = mask & 8;
+    f.support_polygon = mask & 16, f.solve = mask & 32, f.segments = mask & 64;
+    const std::string text = frame_text(scene, f);
+    ASSERT_TRUE(nlohmann::json::accept(text)) << text;
+    const nlohmann::json j = nlohmann::json::parse(text);
+    // Name order: the keys of the parsed object (which nlohmann::json keeps sorted) appear in the
+    // text in that order.
+    std::vector<std::string> keys;
+    for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
+    std::size_t at = 0;
+    for (const std::string& k : keys) {
+      const std::size_t found = text.find("\"" + k + "\":", at);
+      ASSERT_NE(found, std::string::npos) << k;
+      at = found;
+    }
+    std::set<std::string> expected = {"scene", "seq", "t", "rev"};
+    if (f.root) expected.insert("root");
+    if (f.q) expected.insert("q");
+    if (f.com) expected.insert("com");
+    if (f.balance) expected.insert("balance");
+    if (f.support_polygon) expected.insert("support_polygon");
+    if (f.solve) expected.insert("solve");
+    if (f.segments) expected.insert("segments");
+    EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()), expected) << mask;
+    EXPECT_EQ(j["scene"], scene.id);
+    EXPECT_EQ(j["seq"], 41);
+    EXPECT_EQ(j["rev"], 7);
+    if (f.q) {
+      ASSERT_EQ(j["q"].size(), static_cast<std::size_t>(model.ndofs()));
+      for (int i = 0; i < model.ndofs(); ++i) EXPECT_EQ(j["q"][i].get<double>(), d.q[i]) << i;
+    }
+    if (f.com) {
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(j["com"][i].get<double>(), d.p_W_com[i]);
+    }
+    if (f.root) {
+      const Pose& X = d.X_WS[model.root_segment];
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(j["root"]["position"][i].get<double>(), X.p[i]);
+      EXPECT_EQ(j["root"]["orientation"], io::quaternion_json(X.R));
+    }
+    if (f.segments) {
+      ASSERT_EQ(j["segments"].size(), static_cast<std::size_t>(model.nsegments()));
+      const Pose& X = d.X_WS[model.nsegments() - 1];
+      const nlohmann::json q = io::quaternion_json(X.R);
+      const nlohmann::json& last = j["segments"].back();
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(last[i].get<double>(), X.p[i]);
+      for (int i = 0; i < 4; ++i) EXPECT_EQ(last[3 + i], q[i]);
+    }
+    if (f.balance) {
+      EXPECT_EQ(j["balance"]["error"].get<double>(), scene.report.balance_error);
+      EXPECT_EQ(j["balance"]["inside"], scene.report.support.com_inside);
+      EXPECT_EQ(j["balance"]["margin"].get<double>(), scene.report.support.margin);
+    }
+    if (f.support_polygon) {
+      ASSERT_EQ(j["support_polygon"].size(), scene.report.support.vertices.size());
+      EXPECT_EQ(j["support_polygon"][0][2].get<double>(), scene.report.support.vertices[0].y());
+    }
+    if (f.solve) {
+      EXPECT_EQ(j["solve"]["status"], to_string(scene.report.solve.status));
+      EXPECT_EQ(j["solve"]["iterations"], scene.report.solve.iterations);
+      EXPECT_EQ(j["solve"]["energy"].get<double>(), scene.report.solve.energy);
+      EXPECT_EQ(j["solve"]["micros"].get<double>(), scene.report.solve.seconds * 1e6);
+    }
+  }
 }
 
 }  // namespace
