@@ -158,15 +158,18 @@ json remove_constraint(EditContext& ctx) {
   return json{{"removed", id}};
 }
 
+// All or nothing, and only ctx.next changes: the service applies a batch of goal moves to one
+// state (and solves once) relying on a move that throws having changed nothing.
 json move_goal(EditContext& ctx) {
   io::expect_object(ctx.params, "", {"constraint", "position", "orientation"});
   UserConstraint& uc = constraint_param(ctx.next, ctx.params);
-  if (const json* p = member(ctx.params, "position")) {
-    uc.constraint.target_position = io::vec3(*p, "position");
-  }
-  if (const json* r = member(ctx.params, "orientation")) {
-    uc.constraint.target_rotation = io::quaternion(*r, "orientation");
-  }
+  const json* p = member(ctx.params, "position");
+  const json* r = member(ctx.params, "orientation");
+  const Vec3 position = p != nullptr ? io::vec3(*p, "position") : uc.constraint.target_position;
+  const Mat3 rotation =
+      r != nullptr ? io::quaternion(*r, "orientation") : uc.constraint.target_rotation;
+  uc.constraint.target_position = position;
+  uc.constraint.target_rotation = rotation;
   return json::object();
 }
 

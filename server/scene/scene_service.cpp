@@ -663,17 +663,18 @@ struct SceneService::Impl {
       return;
     }
     SceneState next = scene.state;
+    Data data = scene.data;
     std::vector<SceneEntry::Move*> accepted;
     bool sync = false;
+    const SceneMethod* move_goal = find_scene_method("goal.move");
     for (auto& m : moves) {
       remember(scene, m.peer);
       try {
         const json params = method_params(scene, m.req.params);
-        SceneState trial = next;
-        Data unused = scene.data;
-        EditContext ctx{scene, params, trial, unused};
-        find_scene_method("goal.move")->edit(ctx);
-        next = std::move(trial);
+        // A goal move that throws changes nothing (and none touches the posture), so the batch
+        // is applied to one state.
+        EditContext ctx{scene, params, next, data};
+        move_goal->edit(ctx);
         accepted.push_back(&m);
         sync = sync || !m.req.notification;
       } catch (const rpc::Error& err) {
@@ -683,7 +684,6 @@ struct SceneService::Impl {
       }
     }
     if (accepted.empty()) return;
-    Data data = scene.data;
     const PostureReport& report = solve_scene(*scene.figure, next, data, solver_options());
     observe(report);
     // A drag is one undo step: moves of the same constraint fold into the first.

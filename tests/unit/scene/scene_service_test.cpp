@@ -345,6 +345,25 @@ TEST_F(SceneServiceTest, BadRequestsGetTheirCodeAndChangeNothing) {
   EXPECT_EQ(after["behaviors"], before["behaviors"]);
 }
 
+// Goal moves are applied in batches to one state: a move refused for its orientation leaves its
+// (valid) position unapplied too, and the moves around it stand.
+TEST_F(SceneServiceTest, ARefusedGoalMoveChangesNothingOfItsBatch) {
+  Client c(*service, 1);
+  const json hand = c.site("right_palm");
+  const std::uint64_t id = c.add_goal("right_palm", hand);
+  const json good = offset(hand, 0.0, 0.05, 0.05);
+  c.move_goal(id, good);
+  const json r = c.call("goal.move", {{"scene", "default"},
+                                      {"constraint", id},
+                                      {"position", offset(hand, 0.0, 0.3, 0.3)},
+                                      {"orientation", {0.0, 0.0, 0.0, 5.0}}});
+  EXPECT_EQ(error_code(r), rpc::code::kInvalidParams);
+  EXPECT_EQ(r["error"]["data"]["field"], "orientation[3]");
+  const json constraints = c.result("constraint.list", {{"scene", "default"}})["constraints"];
+  ASSERT_EQ(constraints.size(), 1u);
+  EXPECT_EQ(constraints[0]["target"]["position"], good);
+}
+
 TEST_F(SceneServiceTest, UndoAndRedoRestoreEachState) {
   Client c(*service, 1);
   const json s = {{"scene", "default"}};
