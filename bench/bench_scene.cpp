@@ -82,30 +82,24 @@ FrameFields fields_of(const benchmark::State& state) {
   return f;
 }
 
-void BM_FrameText(benchmark::State& state) {
+// One frame written by `write` per iteration; reports its size.
+template <std::string (*write)(const Scene&, const FrameFields&)>
+void frame_benchmark(benchmark::State& state) {
   const Scene scene = bent_scene();
   const FrameFields fields = fields_of(state);
   std::size_t bytes = 0;
   for (auto _ : state) {
-    std::string text = frame_text(scene, fields);
+    std::string text = write(scene, fields);
     bytes = text.size();
     benchmark::DoNotOptimize(text);
   }
   state.counters["bytes"] = static_cast<double>(bytes);
 }
+
+void BM_FrameText(benchmark::State& state) { frame_benchmark<frame_text>(state); }
 BENCHMARK(BM_FrameText)->ArgName("segments")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-void BM_FrameJsonTree(benchmark::State& state) {
-  const Scene scene = bent_scene();
-  const FrameFields fields = fields_of(state);
-  std::size_t bytes = 0;
-  for (auto _ : state) {
-    std::string text = frame_by_tree(scene, fields);
-    bytes = text.size();
-    benchmark::DoNotOptimize(text);
-  }
-  state.counters["bytes"] = static_cast<double>(bytes);
-}
+void BM_FrameJsonTree(benchmark::State& state) { frame_benchmark<frame_by_tree>(state); }
 BENCHMARK(BM_FrameJsonTree)->ArgName("segments")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
