@@ -220,7 +220,7 @@ TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
     EXPECT_EQ(tally.duplicate_answers, 0);
     EXPECT_EQ(tally.out_of_order, 0);
     EXPECT_GT(tally.frames, 0);
-    std::cout << "reliability-result concurrency" << (shared ? "-shared" : "")
+    std::cout << "reliability-result concurrency" << (shared ? "_shared" : "")
               << " clients=" << kThreads * kClientsEach << " threads=" << kThreads
               << " requests=" << tally.requests << " answered=" << tally.answered
               << " frames=" << tally.frames << " abrupt_disconnects=" << tally.disconnects
