@@ -987,6 +987,7 @@ class Run {
                 {"radius_m", config_.radius},
                 {"period_s", config_.period},
                 {"spin_us", config_.spin_us},
+                {"busy_poll", config_.busy_poll},
                 {"probe_interval_s", config_.probe_interval},
                 {"server_pid", config_.server_pid},
                 {"idle_scenes", config_.idle_scenes}};
