@@ -2,7 +2,6 @@
 // (subprotocol stance.v1), /healthz and /metrics on one port; restores its scenes from the data
 // directory and creates the scene "default" with the default figure when there is none.
 #include <cstdio>
-#include <optional>
 #include <string>
 
 #include <spdlog/spdlog.h>
@@ -116,7 +115,7 @@ int main(int argc, char** argv) {
     scenes.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
     scenes.on_move = [&metrics](double s) { metrics.move_seconds.observe(s); };
     scenes.on_error = [&metrics](int code) { metrics.count_error(code); };
-    // With no solver threads of their own, the scenes run on the network threads' context.
+    // The network threads run on `context`; with no solver threads of their own, so do the scenes.
     boost::asio::io_context context;
     if (solver_threads == 0) scenes.io_context = &context;
     stance::SceneService service(scenes);
@@ -126,13 +125,7 @@ int main(int argc, char** argv) {
       boost::asio::io_context& context;
       ~StopContext() { context.stop(); }
     } stop_context{context};
-    std::optional<stance::net::Server> server_storage;
-    if (solver_threads == 0) {
-      server_storage.emplace(net, service, metrics, context);
-    } else {
-      server_storage.emplace(net, service, metrics);
-    }
-    stance::net::Server& server = *server_storage;
+    stance::net::Server server(net, service, metrics, context);
     server.start();
     spdlog::info(
         "stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "

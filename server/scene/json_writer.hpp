@@ -13,6 +13,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <concepts>
 #include <cstdint>
 #include <initializer_list>
 #include <span>
@@ -51,15 +52,10 @@ class JsonWriter {
     const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
     out_.append(buffer, end);
   }
-  void number(std::uint64_t v) {
+  template <std::integral Integer>
+  void number(Integer v) {
     separate();
     char buffer[24];
-    const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
-    out_.append(buffer, end);
-  }
-  void number(int v) {
-    separate();
-    char buffer[16];
     const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
     out_.append(buffer, end);
   }

@@ -562,6 +562,13 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
   EXPECT_LT(dist(constraints[0]["target"]["position"], goal), 1e-12) << constraints.dump();
 }
 
+TEST_F(SceneServiceTest, NoThreadsOfItsOwnAndNoContextIsRefused) {
+  SceneServiceConfig config;
+  config.data_dir = dir;
+  config.threads = 0;
+  EXPECT_THROW(SceneService{config}, std::invalid_argument);
+}
+
 TEST_F(SceneServiceTest, EveryAcknowledgedEditSurvivesARestartExactly) {
   json before;
   {
