@@ -365,7 +365,11 @@ void advance_frame(Playback& pb, TimelineFrame& state) {
   if (m.bend_w > 0.0) {
     for (int d = 0; d < 3; ++d) b.bend[d] = m.bend[d] / m.bend_w;
     b.bend_active = true;
+    // Monheit's interpolation from the current posture: each frame lays out only the change of
+    // the total from the vertebrae as they are, so a bend moves on from the shape the spine has
+    // when it starts (a reach before it may have turned it its own way) with no jump.
     b.distribution = *m.distribution;
+    b.distribution.zero_interpolation = false;
   }
   if (m.pelvis_w > 0.0) {
     b.pelvis_orientation = m.pelvis.normalized().toRotationMatrix();

@@ -36,11 +36,13 @@
 ///    action reaches its target exactly whatever its weight. When no action drives it (all weights
 ///    0, or the last one has ended), the behaviour holds where it is (paper §4: the pelvis "holds
 ///    its current orientation"). A rotate-pelvis action turns the pelvis hold on, a bend action
-///    the bend (with the distribution of the strongest active bend), a move-COM action makes the
-///    balance fixed at its point (and holds the COM height with target.com_height), a move-foot
-///    action with a heading fixes the foot's heading. A move-foot action on the dominant foot
-///    first makes the other foot dominant (re-rooted without moving anything), so that the moved
-///    foot is the free one.
+///    the bend (with the distribution of the strongest active bend, laid out from the current
+///    posture: each frame spreads only the change of the total from the vertebrae as they are,
+///    so a bend moves on from the spine's shape at its start, with no jump), a move-COM action
+///    makes the balance fixed at its point (and holds the COM height with target.com_height), a
+///    move-foot action with a heading fixes the foot's heading. A move-foot action on the dominant
+///    foot first makes the other foot dominant (re-rooted without moving anything), so that the
+///    moved foot is the free one.
 ///  - Site goals (kReach) and generic constraints (kConstraint) add their own constraint to the
 ///    solve at weight w(u) (weight.scale at full strength, skipped at 0); overlapping ones on one
 ///    site are several constraints on it, which the IK balances by their weights (position goals

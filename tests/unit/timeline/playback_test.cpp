@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/check.hpp"
@@ -275,6 +276,49 @@ TEST_F(PlaybackTest, BehaviourKindsDriveTheirBehaviourAndThenHold) {
   EXPECT_LE(Eigen::AngleAxisd(pelvis_R.transpose() * twisted).angle(), 0.02);
   EXPECT_LE(later.report.balance_error, 2e-3);
   (void)left_sole;
+}
+
+// A bend starts from the vertebrae as they are (Monheit's interpolation from the current posture):
+// when a reach has turned the spine its own way, the bend that follows it moves on from that shape
+// with no jump at its first frame, and reaches its total all the same. (Laid out from the zero
+// posture, the spine snapped to the distributed shape at the bend's start: the chest moved 1.7 cm
+// in one frame and the hand left its goal.)
+TEST_F(PlaybackTest, ABendStartsFromTheSpineAsItIsWithNoJump) {
+  const int chest = model_.site_id("chest");
+  const Vec3 chest_rest = site_pose(model_, rest_, chest).p;
+  const Vec3 target = chest_rest + Vec3(-0.22, 0.02, 0.40);  // the Python timeline example's
+  Timeline tl;
+  Action a = reach(0.0, 1.0, target);
+  a.profile.kind = ProfileKind::kEaseInOut;
+  add_action(tl, model_, a);
+  Action bend;
+  bend.kind = ActionKind::kBendTorso;
+  bend.start = 1.0;
+  bend.end = 2.0;
+  bend.target.bend = SpineBend{0.5, 0.0, 0.0};
+  bend.profile.kind = ProfileKind::kEaseInOut;
+  add_action(tl, model_, bend);
+  Playback pb(model_, rest_, base_);
+  // The reach twisted the spine: its shape is not the whole-spine layout of its own totals.
+  const TimelineFrame& reached = evaluate_frame(pb, tl, 59);
+  Eigen::VectorXd laid_out = reached.data.q;
+  distribute_spine_bend(model_, ws_.rig.spine, spine_bend_of(ws_.rig.spine, reached.data.q),
+                        spine_distribution("whole_spine"), laid_out);
+  ASSERT_GT((laid_out - reached.data.q).cwiseAbs().maxCoeff(), 0.01);
+  // Both motions ease in and out, so around the hand-over (frame 60: the reach's end, the bend's
+  // start) the chest moves slowest: under a millimetre a frame.
+  for (int k = 59; k <= 62; ++k) {
+    const double step =
+        (site_p(evaluate_frame(pb, tl, k), chest) - site_p(evaluate_frame(pb, tl, k - 1), chest))
+            .norm();
+    EXPECT_LE(step, 1e-3) << "frame " << k;
+  }
+  // The hand is where the reach put it when the bend begins.
+  EXPECT_LE((site_p(evaluate_frame(pb, tl, 60), palm_) - target).norm(), 2e-3);
+  // The bend reaches its total, balanced.
+  const TimelineFrame& end = evaluate_frame(pb, tl, 120);
+  EXPECT_NEAR(end.report.bend.achieved.forward, 0.5, 1e-9);
+  EXPECT_LE(end.report.balance_error, 2e-3);
 }
 
 TEST_F(PlaybackTest, OverlappingBehaviourActionsBlendByTheirWeights) {
