@@ -69,6 +69,23 @@ BehaviorRig make_behavior_rig(const Model& model) {
   rig.toe_dof = {model.dof_id("toes_left.extension", "rig"),
                  model.dof_id("toes_right.extension", "rig")};
   rig.spine = spine_layout(model);
+  rig.rigidity.assign(static_cast<std::size_t>(model.ndofs()), 1.0);
+  {
+    const int thoracolumbar = std::min(17, rig.spine.njoints());  // v1..v17; v18 is the neck's
+    for (int d = 0; d < 3; ++d) {
+      double sum = 0.0;
+      for (int i = 0; i < thoracolumbar; ++i) {
+        const int k = rig.spine.dofs[i][d];
+        sum += model.dof_upper[k] - model.dof_lower[k];
+      }
+      const double mean = sum / thoracolumbar;
+      for (int i = 0; i < thoracolumbar; ++i) {
+        const int k = rig.spine.dofs[i][d];
+        const double range = model.dof_upper[k] - model.dof_lower[k];
+        if (range > 0.0) rig.rigidity[k] = std::sqrt(mean / range);
+      }
+    }
+  }
   {
     const Data rest(model);
     rig.ankle_from_ball =
@@ -375,7 +392,7 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
   ws.options.position_tolerance = options.position_tolerance;
   ws.options.angle_tolerance = options.angle_tolerance;
   ws.options.posture_weight = options.posture_weight;
-  ws.options.rigidity = options.rigidity;
+  ws.options.rigidity = options.rigidity.empty() ? rig.rigidity : options.rigidity;
   ws.options.initial_damping = options.initial_damping;
   ws.options.min_relative_decrease = options.min_relative_decrease;
   if (options.frozen.empty()) {

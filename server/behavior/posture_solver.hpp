@@ -32,7 +32,17 @@ struct BehaviorRig {
   std::array<int, 2> toe_dof{};           ///< [Foot] toe extension DOF
   Vec3 ankle_from_ball = Vec3::Zero();    ///< left ankle centre seen from the left ball, rest, m
   SpineLayout spine;                      ///< the vertebral DOFs
-  FootContacts contacts;                  ///< sole contact sites
+  /// Per-DOF rigidity of the posture solve (SolverOptions::rigidity) when the caller gives none:
+  /// each thoracolumbar vertebral DOF (v1..v17) is stiffer the smaller its range, rho^2 = the
+  /// mean range of its direction over those joints / its own. The least-change step then spreads
+  /// a turn of the trunk over the vertebrae in proportion to their ranges (minimising
+  /// sum rho_v^2 dq_v^2 for a given sum of dq_v gives dq_v ~ range_v), as Monheit's whole-spine
+  /// bend does (a twist goes to the thoracic joints, a forward bend to the lumbar ones), instead
+  /// of the same angle at every joint; and the spine as a whole is as compliant as with every
+  /// rho = 1 (that bend costs the same), so reaching leans on the trunk as much as before.
+  /// 1 for every other DOF.
+  std::vector<double> rigidity;
+  FootContacts contacts;  ///< sole contact sites
 };
 
 /// Looks up the rig in `model`; throws FieldError naming a missing site, joint or group.

@@ -90,8 +90,8 @@ void validate_problem(const Model& model, std::span<const Constraint> constraint
       throw FieldError("rigidity", "needs one value per dof");
     }
     for (std::size_t k = 0; k < options.rigidity.size(); ++k) {
-      if (!std::isfinite(options.rigidity[k]) || options.rigidity[k] < 1.0) {
-        throw FieldError("rigidity[" + std::to_string(k) + "]", "must be a finite number >= 1");
+      if (!std::isfinite(options.rigidity[k]) || !(options.rigidity[k] > 0.0)) {
+        throw FieldError("rigidity[" + std::to_string(k) + "]", "must be a finite number > 0");
       }
     }
   }

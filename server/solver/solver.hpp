@@ -44,7 +44,7 @@ struct SolverOptions {
   double position_tolerance = 1e-4;      ///< a distance error counts as met below this, m
   double angle_tolerance = 1e-3;         ///< an angular error counts as met below this, rad
   double posture_weight = 0.0;           ///< mu >= 0, weight of the posture term, m^2 per rad^2
-  std::vector<double> rigidity;          ///< rho_j >= 1 per DOF; empty = all 1
+  std::vector<double> rigidity;          ///< rho_j > 0 per DOF; empty = all 1
   std::vector<std::uint8_t> frozen;      ///< per DOF, 1 = this solve must not move it; empty = none
   double initial_damping = 1e-4;         ///< LM damping lambda at the start, m^2 per rad^2
   double min_relative_decrease = 1e-10;  ///< a step decreasing E by less than this is "no progress"

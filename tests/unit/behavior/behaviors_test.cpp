@@ -291,6 +291,56 @@ TEST_P(BehaviorsTest, ADeepSquatOnARaisedHeelIsReachedByTheSecondRestart) {
   EXPECT_GT(ws_.first_try.p_W_com.y() - 0.84219, 0.03);
 }
 
+// The IK turns the trunk the way Monheit's spine does (BehaviorRig::rigidity): a turn of the chest
+// (an orientation goal on it, the pelvis held) is spread over the vertebrae below it in proportion
+// to their ranges, so a twist goes to the thoracic joints (16 degrees of axial range each) rather
+// than the lumbar ones (2-4 degrees), and a forward lean mostly to the lumbar spine. With every
+// DOF equally stiff, a 20-degree twist turned L5-S1 through 49 % of its range and the least-used
+// vertebra through 9 %, and a 15-degree lean gave the lumbar spine 27 % of it.
+TEST_P(BehaviorsTest, TurningTheChestSpreadsOverTheVertebraeByTheirRanges) {
+  const int chest = model_.site_id("chest");
+  const Data rest = data_;
+  for (const int d : {2, 0}) {  // the axial, then the forward direction
+    data_ = rest;
+    Constraint goal;
+    goal.kind = ConstraintKind::kOrientation;
+    goal.site = chest;
+    goal.weight = 10.0;
+    goal.target_rotation =
+        Eigen::AngleAxisd(d == 2 ? 20 * kDeg : 15 * kDeg, d == 2 ? Vec3::UnitY() : Vec3::UnitX()) *
+        site(chest).R;
+    const PostureReport& r = solve(std::span(&goal, 1));
+    EXPECT_LE(r.solve.constraints.back().angle_error, 2e-3) << d;
+    expect_feet_planted();
+    double lowest = 1e9, highest = 0.0, lumbar = 0.0, total = 0.0;
+    for (int i = 0; i < ws_.rig.spine.njoints(); ++i) {
+      const int k = ws_.rig.spine.dofs[i][d];
+      if (ws_.rig.balance_mask[k] == 0) continue;  // above the chest
+      const double share = std::abs(data_.q[k]) / (model_.dof_upper[k] - model_.dof_lower[k]);
+      lowest = std::min(lowest, share);
+      highest = std::max(highest, share);
+      total += std::abs(data_.q[k]);
+      if (i < 5) lumbar += std::abs(data_.q[k]);  // v1..v5: L5-S1..L1-L2
+    }
+    if (d == 2) {
+      // Measured: every vertebra at 17.1-17.3 % of its range, the lumbar spine 15 % of the twist.
+      EXPECT_LE(highest, 1.1 * lowest) << "a twist turns every vertebra by the same share";
+      EXPECT_LE(lumbar, 0.2 * total);
+    } else if (GetParam() == BalanceMethod::kFixedPoint) {
+      // The paper's balance moves the dominant leg only: the lean is the spine's alone, and in
+      // proportion (measured: 10.9 % of every range, the lumbar spine 54 % of the lean).
+      EXPECT_LE(highest, 1.1 * lowest);
+      EXPECT_GE(lumbar, 0.5 * total);
+    } else {
+      // The exact balance also moves the trunk to keep the COM over its point, and bending low
+      // shifts more mass: the upper vertebrae take a little more than their share (measured:
+      // 5.6-16.9 % of their ranges, the lumbar spine 40 % of the lean).
+      EXPECT_LE(highest, 3.5 * lowest);
+      EXPECT_GE(lumbar, 0.35 * total);
+    }
+  }
+}
+
 TEST_P(BehaviorsTest, BadManipulationsChangeNothing) {
   const Behaviors before = behaviors_;
   EXPECT_THROW(raise_heel(behaviors_, Foot::kLeft, -0.1), FieldError);

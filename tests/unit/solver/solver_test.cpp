@@ -254,6 +254,20 @@ TEST(Solver, NonFiniteGoalsAreRejectedBeforeAnythingMoves) {
   o.rigidity.assign(3, 1.0);
   c.target_position.setZero();
   EXPECT_THROW(solve(model, data, std::span(&c, 1), o), FieldError);
+  // A rigidity is any finite positive weight (below 1: more supple than the default).
+  for (const double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    o.rigidity.assign(model.ndofs(), 1.0);
+    o.rigidity[7] = bad;
+    try {
+      solve(model, data, std::span(&c, 1), o);
+      FAIL() << "expected FieldError for " << bad;
+    } catch (const FieldError& e) {
+      EXPECT_EQ(e.field(), "rigidity[7]");
+    }
+    EXPECT_EQ(data.q, q0);
+  }
+  o.rigidity[7] = 0.5;
+  EXPECT_NO_THROW(solve(model, data, std::span(&c, 1), o));
 }
 
 TEST(Solver, NonFiniteStartingPostureIsRepaired) {
