@@ -4,9 +4,10 @@
 #   1. one client dragging a hand goal at 60 Hz: server pinned to core 0 with one thread (network
 #      and solving, the default sharing), the client on core 1;   target: round trip median
 #      <= 150 us. Also measured: the client on the server's core (no wake-up of an idle core per
-#      message), a client that busy-polls its socket (its own wake-up left out), and the server
-#      with a solver thread of its own (--solver-threads 1: a hand-off to it and back per move),
-#      for the ratio.
+#      message), a client that busy-polls its socket (its own wake-up left out), server and
+#      client both busy-polling (--busy-poll 2000: no wake-up of a sleeping thread on either
+#      side), and the server with a solver thread of its own (--solver-threads 1: a hand-off to it
+#      and back per move), for the ratios.
 #   2. 100 scenes, each dragged at 60 Hz by its own client, 10 s: server with its default threads
 #      (2, network and solving) on both cores, sharing them with the client;
 #      targets: round trip p99 <= 1 ms, no frame backlog (no frame dropped, no move coalesced).
@@ -15,8 +16,8 @@
 #      cores; reported: delivered frames per subscriber per second, server CPU and memory
 #   4. memory per idle scene: server RSS before and after creating 1,000 scenes;
 #      target: <= 100 KB per scene
-# Writes build-bench-server/{single,single_same_core,single_busy_client,single_own_solver,
-# scenes100,scenes100_own_solvers,subscribers1000,idle}.json and the section between
+# Writes build-bench-server/{single,single_same_core,single_busy_client,single_busy_poll,
+# single_own_solver,scenes100,scenes100_own_solvers,subscribers1000,idle}.json and the section between
 # <!-- server-bench:begin --> and <!-- server-bench:end --> of BENCHMARKS.md (appended when the
 # markers are missing; the rest of the file is left alone).
 #
@@ -78,6 +79,10 @@ stop_server
 
 start_server 0 --threads 1
 run_load single_busy_client "$second_core" "${single_args[@]}" --busy-poll
+stop_server
+
+start_server 0 --threads 1 --busy-poll 2000
+run_load single_busy_poll "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 
 start_server 0 --threads 1 --solver-threads 1

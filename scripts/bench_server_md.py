@@ -12,7 +12,8 @@ from machine import busy, compiler, cores, cpu_model, replace_section
 
 md_path, out, load_before, load_after, duration = sys.argv[1:6]
 r = {n: json.load(open(os.path.join(out, n + ".json")))
-     for n in ("single", "single_same_core", "single_busy_client", "single_own_solver", "scenes100",
+     for n in ("single", "single_same_core", "single_busy_client", "single_busy_poll",
+               "single_own_solver", "scenes100",
                "scenes100_own_solvers", "subscribers1000", "idle")}
 
 def us(v):
@@ -73,6 +74,8 @@ row("1 client, 60 Hz, client on the server's core", "core 0 (1 thread), client o
     r["single_same_core"])
 row("1 client, 60 Hz, the client busy-polling its socket", "core 0 (1 thread); client on core 1 "
     "(`--busy-poll`)", r["single_busy_client"])
+row("1 client, 60 Hz, server and client busy-polling", "core 0 (1 thread, `--busy-poll 2000`); "
+    "client on core 1 (`--busy-poll`)", r["single_busy_poll"])
 row("1 client, 60 Hz, a solver thread of its own", "core 0 (1 network + 1 solver thread); "
     "client on core 1", r["single_own_solver"])
 row("100 scenes x 60 Hz", "both (2 threads: network and solving), shared with the client", s100)
@@ -94,6 +97,12 @@ lines.append("Ratios in this run, solving on the network threads / on solver thr
                  ratio(rt100["p50"], own100["round_trip_us"]["p50"]),
                  ratio(rt100["p99"], own100["round_trip_us"]["p99"]),
                  ratio(move_mean(s100), move_mean(own100))))
+poll1 = r["single_busy_poll"]["round_trip_us"]
+lines.append("Ratios in this run, server and client busy-polling / neither (`--busy-poll`: an idle "
+             "network thread polls for 2 ms before it sleeps, spending CPU to skip the wake-up of "
+             "a sleeping thread per message): 1 client round trip median %s, p90 %s, p99 %s." % (
+                 ratio(poll1["p50"], rt1["p50"]), ratio(poll1["p90"], rt1["p90"]),
+                 ratio(poll1["p99"], rt1["p99"])))
 lines.append("")
 lines.append("| target | measured | ratio to target | status |")
 lines.append("|---|---:|---:|---|")

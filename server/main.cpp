@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   std::string static_dir;
   std::string log_level = "info";
   int solver_threads = 0;
+  long busy_poll_us = 0;
   double idle_seconds = 30.0;
 
   CLI::App app{"stance-server: interactive posing of human figures (Phillips & Badler 1991)"};
@@ -51,6 +52,11 @@ int main(int argc, char** argv) {
   app.add_option("--threads", net.threads,
                  "network threads (which also solve the scenes, unless --solver-threads)")
       ->check(within(1, 256))
+      ->capture_default_str();
+  app.add_option("--busy-poll", busy_poll_us,
+                 "microseconds an idle network thread polls before it sleeps (0 = never polls): "
+                 "spends a core to save the wake-up per message")
+      ->check(within(0, 1e6))
       ->capture_default_str();
   app.add_option("--solver-threads", solver_threads,
                  "threads of their own solving the scenes; 0 = solve on the network threads, "
@@ -107,6 +113,7 @@ int main(int argc, char** argv) {
   net.static_dir = static_dir;
   net.idle_timeout = std::chrono::milliseconds(static_cast<long>(idle_seconds * 1000.0));
   net.stop_on_signals = true;
+  net.busy_poll = std::chrono::microseconds(busy_poll_us);
   scenes.data_dir = data_dir;
   scenes.threads = solver_threads;
 

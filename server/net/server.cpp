@@ -23,6 +23,30 @@ namespace stance::net {
 
 namespace asio = boost::asio;
 
+namespace {
+
+// Runs `ioc` on this thread until it stops. With a busy-poll time, an idle thread polls for ready
+// handlers (the reactor without blocking) until that long has passed since the last one ran, then
+// blocks until the next.
+void run_context(asio::io_context& ioc, std::chrono::microseconds busy_poll) {
+  if (busy_poll.count() == 0) {
+    ioc.run();
+    return;
+  }
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point last = Clock::now();
+  while (!ioc.stopped()) {
+    if (ioc.poll() > 0) {
+      last = Clock::now();
+    } else if (Clock::now() - last >= busy_poll) {
+      ioc.run_one();
+      last = Clock::now();
+    }
+  }
+}
+
+}  // namespace
+
 class Server::Impl {
  public:
   Impl(ServerConfig config, Service& service, Metrics& metrics, asio::io_context* shared)
@@ -54,17 +78,20 @@ class Server::Impl {
     started_ = true;
     threads_.reserve(static_cast<std::size_t>(config.threads));
     for (int i = 0; i < config.threads; ++i) {
-      threads_.emplace_back([this] {
+      threads_.emplace_back([this, busy_poll = config.busy_poll] {
         try {
-          ioc_->run();
+          run_context(*ioc_, busy_poll);
         } catch (const std::exception& e) {
           spdlog::critical("server thread ended by an exception: {}", e.what());
         }
       });
     }
-    spdlog::info("{} listening on {}:{} (WebSocket /ws, subprotocol {}), {} thread(s)",
+    spdlog::info("{} listening on {}:{} (WebSocket /ws, subprotocol {}), {} thread(s){}",
                  server_name(), config.bind_address, listener_->port(), kSubprotocol,
-                 config.threads);
+                 config.threads,
+                 config.busy_poll.count() > 0
+                     ? fmt::format(" polling {} us before they sleep", config.busy_poll.count())
+                     : std::string());
   }
 
   std::uint16_t port() const {

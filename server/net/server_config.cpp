@@ -16,6 +16,9 @@ void validate(const ServerConfig& config) {
     throw FieldError("bind_address", "not an IP address: '" + config.bind_address + "'");
   }
   if (config.threads < 1) throw FieldError("threads", "must be at least 1");
+  if (config.busy_poll.count() < 0 || config.busy_poll > std::chrono::seconds(1)) {
+    throw FieldError("busy_poll", "must be 0 .. 1 s");
+  }
   if (!config.static_dir.empty()) {
     std::error_code fs_ec;
     if (!std::filesystem::is_directory(config.static_dir, fs_ec)) {

@@ -22,6 +22,11 @@ struct ServerConfig {
   std::uint16_t port = 8080;
   /// I/O threads running the connections (and the Service's on_request calls).
   int threads = 2;
+  /// How long an idle network thread keeps polling for work before it sleeps in the kernel; 0 =
+  /// it sleeps at once. Polling spends a core but saves the wake-up of a sleeping thread on each
+  /// message (on a virtual machine, the wake-up of an idle vCPU), which is most of a lone
+  /// client's round trip there (BENCHMARKS.md). At most 1 s.
+  std::chrono::microseconds busy_poll{0};
 
   /// Directory served at `/` (index.html for directory paths); empty serves no files (404).
   std::filesystem::path static_dir;

@@ -693,6 +693,34 @@ TEST_F(ServerTest, OnASharedContextStopLeavesTheContextAndEveryPeerIsToldOnce) {
   EXPECT_TRUE(ran);
 }
 
+// With a busy-poll time the threads poll for work instead of sleeping between messages, then
+// sleep once it has been quiet that long: requests are answered while they poll, after they have
+// gone to sleep, and from another thread; stop() ends them as promptly as sleeping ones.
+TEST_F(ServerTest, BusyPollingThreadsServeAndStopLikeSleepingOnes) {
+  ServerConfig config;
+  config.threads = 2;
+  config.busy_poll = 2ms;
+  auto h = std::make_unique<Harness>(config);
+  auto c = h->client();
+  for (int i = 0; i < 20; ++i) {  // back to back: the threads are polling
+    EXPECT_EQ((*c->call("echo", {{"i", i}}))["result"]["i"], i);
+  }
+  std::this_thread::sleep_for(50ms);  // long quiet: the threads are asleep in the kernel
+  EXPECT_EQ((*c->call("echo", {{"after", "sleep"}}))["result"]["after"], "sleep");
+  ASSERT_TRUE(c->send_request("slow", "late", {{"delay_ms", 30}}));  // answered from a worker
+  const auto late = c->receive_json();
+  ASSERT_TRUE(late);
+  EXPECT_EQ((*late)["id"], "slow");
+  EXPECT_EQ((*late)["result"]["late"], true);
+  const auto start = Clock::now();
+  std::thread stopper([&] { h->server->stop(); });
+  EXPECT_TRUE(c->wait_closed(2000ms));
+  EXPECT_EQ(c->close_code(), 1001);
+  stopper.join();
+  EXPECT_LT(Clock::now() - start, 1000ms);
+  h.reset();
+}
+
 TEST_F(ServerTest, ATakenPortIsAClearError) {
   Harness h;
   Metrics metrics;
@@ -736,6 +764,11 @@ TEST_F(ServerTest, BadConfigurationsNameTheField) {
   c = {};
   c.max_message_bytes = 0;
   EXPECT_EQ(field_of(c), "max_message_bytes");
+  c = {};
+  c.busy_poll = std::chrono::microseconds(-1);
+  EXPECT_EQ(field_of(c), "busy_poll");
+  c.busy_poll = std::chrono::seconds(2);
+  EXPECT_EQ(field_of(c), "busy_poll");
 }
 
 // ---- HTTP ------------------------------------------------------------------------------------

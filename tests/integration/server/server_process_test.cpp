@@ -97,7 +97,8 @@ TEST_F(ServerProcessTest, ABadFlagIsRefusedByNameAndTheServerDoesNotStart) {
       {"--idle-timeout", "nan"},  {"--idle-timeout", "-5"},    {"--max-message", "-1"},
       {"--solver-threads", "-1"}, {"--threads", "0"},          {"--rate-limit", "inf"},
       {"--max-scenes", "0"},      {"--port", "70000"},         {"--log-level", "loud"},
-      {"--tick-hz", "0"},         {"--tick-hz", "nan"},        {"--max-queued-bytes", "1e13"}};
+      {"--tick-hz", "0"},         {"--tick-hz", "nan"},        {"--max-queued-bytes", "1e13"},
+      {"--busy-poll", "-1"},      {"--busy-poll", "2e6"}};
   for (const auto& flag : bad) {
     const test::ProgramExit run = test::run_program(
         {STANCE_SERVER_BINARY, "--port", "0", "--data-dir", dir.string(), flag[0], flag[1]});
@@ -105,9 +106,12 @@ TEST_F(ServerProcessTest, ABadFlagIsRefusedByNameAndTheServerDoesNotStart) {
     EXPECT_NE(run.output.find(flag[0]), std::string::npos) << run.output;
     EXPECT_EQ(run.output.find("Stance is running"), std::string::npos) << run.output;
   }
-  // A good value starts it.
-  ServerProcess server(STANCE_SERVER_BINARY, dir.string(), {"--solve-time-cap", "0.02"});
-  EXPECT_TRUE(server.started()) << server.output();
+  // Good values start it, and it serves.
+  ServerProcess server(STANCE_SERVER_BINARY, dir.string(),
+                       {"--solve-time-cap", "0.02", "--busy-poll", "500"});
+  ASSERT_TRUE(server.started()) << server.output();
+  RpcSession client(server.url());
+  EXPECT_EQ(client.result("scene.get", {{"scene", "default"}})["rev"], 0);
 }
 
 TEST_F(ServerProcessTest, AnEditByOneClientReachesTheOthers) {
