@@ -1,16 +1,31 @@
-// Issue #5: writing a scene's `frame` notification, which the server does after every solve of a
-// drag (and once per tick for every distinct field set of its subscribers). frame_text writes the
-// JSON text directly; the baseline builds the same object as a nlohmann::json tree and dumps it,
-// as the server did before. The default fields (root, q, com, balance, support polygon, solve),
-// and with every segment's pose added (what the viewer asks for).
+// Issue #5: the server's own work for a drag, without the network.
+//  - Writing a scene's `frame` notification, which the server does after every solve of a drag
+//    (and once per tick for every distinct field set of its subscribers). frame_text writes the
+//    JSON text directly; the baseline builds the same object as a nlohmann::json tree and dumps
+//    it, as the server did before. The default fields (root, q, com, balance, support polygon,
+//    solve), and with every segment's pose added (what the viewer asks for).
+//  - A whole `goal.move` through the SceneService, as the transport hands it over, to the frame
+//    handed to the subscriber: parsing its parameters, the solve, the commit, the frame. The
+//    strands run on an io_context this thread runs (the server's default, solving on the network
+//    threads), so the time is the server's part of a round trip minus the network's.
 #include <benchmark/benchmark.h>
 
+#include <stdlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
 #include <string>
+#include <thread>
 #include <vector>
+
+#include <boost/asio/io_context.hpp>
 
 #include "behavior/manipulations.hpp"
 #include "scene/json_io.hpp"
 #include "scene/scene.hpp"
+#include "scene/scene_service.hpp"
 
 namespace stance::bench {
 namespace {
@@ -101,6 +116,139 @@ BENCHMARK(BM_FrameText)->ArgName("segments")->Arg(0)->Arg(1)->Unit(benchmark::kM
 
 void BM_FrameJsonTree(benchmark::State& state) { frame_benchmark<frame_by_tree>(state); }
 BENCHMARK(BM_FrameJsonTree)->ArgName("segments")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// A connection that keeps the last response and counts frames, noting when the last came.
+class CountingPeer final : public net::Peer {
+ public:
+  std::uint64_t id() const override { return 1; }
+  void send(std::string text) override { last = std::move(text); }
+  void send_frame(std::uint64_t, std::shared_ptr<const std::string> text) override {
+    ++frames;
+    bytes = text->size();
+    last_frame_at = std::chrono::steady_clock::now();
+  }
+  bool is_open() const override { return true; }
+  std::string last;
+  std::size_t frames = 0, bytes = 0;
+  std::chrono::steady_clock::time_point last_frame_at;
+};
+
+// Runs the context until it has nothing ready.
+void drain(boost::asio::io_context& context) {
+  context.restart();
+  while (context.poll() > 0) {
+  }
+}
+
+json call(SceneService& service, const std::shared_ptr<CountingPeer>& peer,
+          boost::asio::io_context& context, const std::string& method, json params) {
+  service.on_request(peer, net::Request{1, false, method, std::move(params)});
+  drain(context);
+  const json response = json::parse(peer->last);
+  if (!response.contains("result")) throw std::runtime_error(method + ": " + peer->last);
+  return response["result"];
+}
+
+// What the thread does for `pause` between two moves: 0 sleeps (as the server's threads do
+// between the moves of a 60 Hz drag), 1 polls the clock (as --busy-poll polls the sockets), 2
+// computes (a chain of multiplications that touches no memory and makes no system call; about
+// the same time).
+void between_moves(std::chrono::milliseconds pause, int between) {
+  if (between == 0) {
+    std::this_thread::sleep_for(pause);
+  } else if (between == 1) {
+    const auto until = std::chrono::steady_clock::now() + pause;
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  } else {
+    volatile double x = 1.0;
+    for (long i = 0; i < 250000L * pause.count(); ++i) x = x * 1.0000001;
+  }
+}
+
+// A hand goal on the default scene, dragged round a 10 cm circle by goal.move notifications; a
+// subscriber with the default fields gets the frame of every move. Each iteration is one move,
+// timed from handing it to the service to its frame reaching the subscriber (the server's part of
+// a round trip, without the network): back to back, or one every `pause_ms` with the thread
+// doing `between` (between_moves) in between. Counters: the median and p90 of the moves, us.
+void BM_ServiceGoalMove(benchmark::State& state) {
+  char dir_template[] = "/tmp/stance-bench-service.XXXXXX";
+  const std::filesystem::path dir = mkdtemp(dir_template);
+  boost::asio::io_context context;
+  {
+    SceneServiceConfig config;
+    config.data_dir = dir;
+    config.threads = 0;
+    config.io_context = &context;
+    config.max_frame_hz = 1e9;  // every move's frame is sent, none waits for a rate
+    SceneService service(config);
+    auto peer = std::make_shared<CountingPeer>();
+    service.on_connect(peer);
+    const json palm =
+        call(service, peer, context, "pose.get",
+             {{"scene", "default"}, {"sites", {"right_palm"}}})["sites"]["right_palm"]["position"];
+    const Vec3 centre(palm[0].get<double>(), palm[1].get<double>() + 0.15,
+                      palm[2].get<double>() + 0.15);
+    const json added = call(service, peer, context, "constraint.add",
+                            {{"scene", "default"},
+                             {"kind", "position"},
+                             {"site", "right_palm"},
+                             {"target", {{"position", {centre.x(), centre.y(), centre.z()}}}}});
+    const std::uint64_t constraint = added["constraint"]["id"];
+    call(service, peer, context, "frames.subscribe", {{"scene", "default"}, {"max_hz", 1e9}});
+    const auto move = [&](int step) {
+      const double a = 2.0 * M_PI * (step % 120) / 120.0;
+      const Vec3 p = centre + 0.1 * Vec3(std::cos(a), std::sin(a), 0.0);
+      service.on_request(peer, net::Request{nullptr,
+                                            true,
+                                            "goal.move",
+                                            {{"scene", "default"},
+                                             {"constraint", constraint},
+                                             {"position", {p.x(), p.y(), p.z()}}}});
+      drain(context);
+    };
+    for (int step = 0; step < 120; ++step) move(step);  // onto the circle, and once round it
+    const auto pause = std::chrono::milliseconds(state.range(0));
+    const int between = static_cast<int>(state.range(1));
+    std::vector<double> micros;
+    int step = 0;
+    bool framed = true;
+    for (auto _ : state) {
+      if (pause.count() > 0) between_moves(pause, between);
+      const std::size_t frames = peer->frames;
+      const auto start = std::chrono::steady_clock::now();
+      move(step++);
+      framed = framed && peer->frames > frames;
+      const double seconds = std::chrono::duration<double>(peer->last_frame_at - start).count();
+      state.SetIterationTime(seconds);
+      micros.push_back(seconds * 1e6);
+    }
+    if (!framed) state.SkipWithError("a move got no frame");
+    std::sort(micros.begin(), micros.end());
+    if (!micros.empty()) {
+      state.counters["median_us"] = micros[micros.size() / 2];
+      state.counters["p90_us"] = micros[micros.size() * 9 / 10];
+    }
+    state.counters["frame_bytes"] = static_cast<double>(peer->bytes);
+    service.on_disconnect(peer);
+    drain(context);
+    context.stop();  // the service, going, journals what is left itself
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ServiceGoalMove)
+    ->ArgNames({"pause_ms", "between"})
+    ->Args({0, 0})
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ServiceGoalMove)
+    ->ArgNames({"pause_ms", "between"})
+    ->Args({16, 0})
+    ->Args({16, 1})
+    ->Args({16, 2})
+    ->Iterations(300)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace stance::bench

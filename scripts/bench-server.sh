@@ -5,8 +5,8 @@
 #      and solving, the default sharing), the client on core 1;   target: round trip median
 #      <= 150 us. Also measured: the client on the server's core (no wake-up of an idle core per
 #      message), a client that busy-polls its socket (its own wake-up left out), server and
-#      client both busy-polling (--busy-poll 2000: no wake-up of a sleeping thread on either
-#      side), and the server with a solver thread of its own (--solver-threads 1: a hand-off to it
+#      client both busy-polling (--busy-poll 20000: longer than the 16.7 ms between moves, so
+#      neither side's thread sleeps during the drag), and the server with a solver thread of its own (--solver-threads 1: a hand-off to it
 #      and back per move), for the ratios.
 #   2. 100 scenes, each dragged at 60 Hz by its own client, 10 s: server with its default threads
 #      (2, network and solving) on both cores, sharing them with the client;
@@ -81,7 +81,7 @@ start_server 0 --threads 1
 run_load single_busy_client "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 
-start_server 0 --threads 1 --busy-poll 2000
+start_server 0 --threads 1 --busy-poll 20000
 run_load single_busy_poll "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 

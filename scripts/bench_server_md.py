@@ -74,7 +74,7 @@ row("1 client, 60 Hz, client on the server's core", "core 0 (1 thread), client o
     r["single_same_core"])
 row("1 client, 60 Hz, the client busy-polling its socket", "core 0 (1 thread); client on core 1 "
     "(`--busy-poll`)", r["single_busy_client"])
-row("1 client, 60 Hz, server and client busy-polling", "core 0 (1 thread, `--busy-poll 2000`); "
+row("1 client, 60 Hz, server and client busy-polling", "core 0 (1 thread, `--busy-poll 20000`); "
     "client on core 1 (`--busy-poll`)", r["single_busy_poll"])
 row("1 client, 60 Hz, a solver thread of its own", "core 0 (1 network + 1 solver thread); "
     "client on core 1", r["single_own_solver"])
@@ -98,9 +98,11 @@ lines.append("Ratios in this run, solving on the network threads / on solver thr
                  ratio(rt100["p99"], own100["round_trip_us"]["p99"]),
                  ratio(move_mean(s100), move_mean(own100))))
 poll1 = r["single_busy_poll"]["round_trip_us"]
-lines.append("Ratios in this run, server and client busy-polling / neither (`--busy-poll`: an idle "
-             "network thread polls for 2 ms before it sleeps, spending CPU to skip the wake-up of "
-             "a sleeping thread per message): 1 client round trip median %s, p90 %s, p99 %s." % (
+lines.append("Ratios in this run, server and client busy-polling / neither (`--busy-poll 20000`: an "
+             "idle network thread polls for 20 ms before it sleeps, longer than the 16.7 ms between "
+             "the moves, so it never sleeps during the drag; it spends a core to keep the thread "
+             "and its caches warm, see `BM_ServiceGoalMove` above): 1 client round trip median "
+             "%s, p90 %s, p99 %s." % (
                  ratio(poll1["p50"], rt1["p50"]), ratio(poll1["p90"], rt1["p90"]),
                  ratio(poll1["p99"], rt1["p99"])))
 lines.append("")

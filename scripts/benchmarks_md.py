@@ -190,7 +190,7 @@ def timeline_section(w, runs):
 
 
 def frame_section(w, runs):
-    w("## Writing a frame (issue #5)")
+    w("## The server's work per move: writing a frame, a whole goal.move (issue #5)")
     w("")
     w("The `frame` notification of a solved, bent-over default figure, written as JSON text")
     w("directly (`frame_text`, what the server sends after each solve) and, as the baseline, built as")
@@ -204,6 +204,41 @@ def frame_section(w, runs):
         w(f"| {label} | {d['bytes']:.0f} | {d['real_time']:.2f} | {t['real_time']:.2f} | "
           f"{d['real_time'] / t['real_time']:.2f} |")
     w("")
+    moves = {k: v for k, v in runs.items() if k.startswith("BM_ServiceGoalMove/")}
+    if moves:
+        def variant(pause, between):
+            for name, run in moves.items():
+                if f"pause_ms:{pause}/between:{between}" in name:
+                    return run
+            return None
+        w("A whole `goal.move` in the server without the network (`BM_ServiceGoalMove`): a hand goal")
+        w("of the default scene dragged round a 10 cm circle, each move handed to the SceneService as")
+        w("the transport hands it over and run on this thread's io_context (the default: solving on")
+        w("the network threads), timed to its frame reaching a subscriber with the default fields:")
+        w("parsing its parameters, the posture solve, the commit (a journal record every 50 ms), the")
+        w("frame. Back to back, and one move every 16 ms (a 60 Hz drag) with the thread doing three")
+        w("different things in between.")
+        w("")
+        w("| moves | median (us) | p90 (us) | mean (us) |")
+        w("|---|---:|---:|---:|")
+        hot = variant(0, 0)
+        for pause, between, label in ((0, 0, "back to back"),
+                                      (16, 0, "every 16 ms, the thread asleep in between (the server's threads)"),
+                                      (16, 1, "every 16 ms, the thread polling the clock in between (as `--busy-poll` polls)"),
+                                      (16, 2, "every 16 ms, the thread computing in between (no memory, no system call)")):
+            run = variant(pause, between)
+            if run:
+                w(f"| {label} | {run['median_us']:.1f} | {run['p90_us']:.1f} | {run['real_time']:.1f} |")
+        asleep = variant(16, 0)
+        if hot and asleep:
+            w("")
+            w(f"The same work takes {asleep['median_us'] / hot['median_us']:.1f}x as long when the thread has slept "
+              "since the last move (most")
+            w("likely its caches and TLB go cold while the vCPU is idle on this paravirtualised VM; it has")
+            w("no performance counters to tell), and a 60 Hz drag pays that on every move. A thread that")
+            w("stays busy keeps most of the speed, which is what `stance-server --busy-poll` with a time")
+            w("longer than the moves' interval buys (the server section below).")
+        w("")
 
 
 if __name__ == "__main__":

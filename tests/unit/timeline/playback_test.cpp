@@ -39,16 +39,21 @@ class PlaybackTest : public ::testing::Test {
     return a;
   }
 
+  static Action bend_torso(double start, double end, const SpineBend& target) {
+    Action a;
+    a.kind = ActionKind::kBendTorso;
+    a.start = start;
+    a.end = end;
+    a.target.bend = target;
+    return a;
+  }
+
   // A sequence using every kind, for the replay tests.
   Timeline busy_timeline() const {
     Timeline tl;
     add_action(tl, model_, reach(0.1, 1.2, rest_palm_ + Vec3(0.05, 0.25, 0.30)));
     add_action(tl, model_, reach(0.9, 2.4, rest_palm_ + Vec3(-0.10, 0.35, 0.20)));
-    Action bend;
-    bend.kind = ActionKind::kBendTorso;
-    bend.start = 0.3;
-    bend.end = 1.6;
-    bend.target.bend = SpineBend{0.35, 0.1, 0.0};
+    Action bend = bend_torso(0.3, 1.6, SpineBend{0.35, 0.1, 0.0});
     bend.profile.kind = ProfileKind::kEaseInOut;
     add_action(tl, model_, bend);
     Action com;
@@ -216,12 +221,7 @@ TEST_F(PlaybackTest, CrossFadeRemovesTheJumpWhenAnOverlappedActionEnds) {
 
 TEST_F(PlaybackTest, BehaviourKindsDriveTheirBehaviourAndThenHold) {
   Timeline tl;
-  Action bend;
-  bend.kind = ActionKind::kBendTorso;
-  bend.start = 0.0;
-  bend.end = 1.0;
-  bend.target.bend = SpineBend{0.5, 0.0, 0.0};
-  add_action(tl, model_, bend);
+  add_action(tl, model_, bend_torso(0.0, 1.0, SpineBend{0.5, 0.0, 0.0}));
   const FloorPoint left_sole(base_.feet[0].ball.x(), base_.feet[0].ball.z());
   Action com;
   com.kind = ActionKind::kMoveCom;
@@ -291,11 +291,7 @@ TEST_F(PlaybackTest, ABendStartsFromTheSpineAsItIsWithNoJump) {
   Action a = reach(0.0, 1.0, target);
   a.profile.kind = ProfileKind::kEaseInOut;
   add_action(tl, model_, a);
-  Action bend;
-  bend.kind = ActionKind::kBendTorso;
-  bend.start = 1.0;
-  bend.end = 2.0;
-  bend.target.bend = SpineBend{0.5, 0.0, 0.0};
+  Action bend = bend_torso(1.0, 2.0, SpineBend{0.5, 0.0, 0.0});
   bend.profile.kind = ProfileKind::kEaseInOut;
   add_action(tl, model_, bend);
   Playback pb(model_, rest_, base_);
@@ -352,11 +348,7 @@ TEST_F(PlaybackTest, OverlappingBehaviourActionsBlendByTheirWeights) {
 TEST_F(PlaybackTest, WeightFunctionsHandOneBendOverToAnother) {
   Timeline tl;
   tl.settings.cross_fade = false;
-  Action forward;
-  forward.kind = ActionKind::kBendTorso;
-  forward.start = 0.0;
-  forward.end = 1.0;
-  forward.target.bend = SpineBend{0.4, 0.0, 0.0};
+  Action forward = bend_torso(0.0, 1.0, SpineBend{0.4, 0.0, 0.0});
   forward.weight.kind = WeightKind::kDecrease;
   add_action(tl, model_, forward);
   Action lateral = forward;
