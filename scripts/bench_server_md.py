@@ -101,7 +101,7 @@ poll1 = r["single_busy_poll"]["round_trip_us"]
 lines.append("Ratios in this run, server and client busy-polling / neither (`--busy-poll 20000`: an "
              "idle network thread polls for 20 ms before it sleeps, longer than the 16.7 ms between "
              "the moves, so it never sleeps during the drag; it spends a core to keep the thread "
-             "and its caches warm, see `BM_ServiceGoalMove` above): 1 client round trip median "
+             "awake): 1 client round trip median "
              "%s, p90 %s, p99 %s." % (
                  ratio(poll1["p50"], rt1["p50"]), ratio(poll1["p90"], rt1["p90"]),
                  ratio(poll1["p99"], rt1["p99"])))

@@ -229,15 +229,16 @@ def frame_section(w, runs):
             run = variant(pause, between)
             if run:
                 w(f"| {label} | {run['median_us']:.1f} | {run['p90_us']:.1f} | {run['real_time']:.1f} |")
-        asleep = variant(16, 0)
-        if hot and asleep:
+        asleep, polling, computing = variant(16, 0), variant(16, 1), variant(16, 2)
+        if hot and asleep and polling and computing:
             w("")
-            w(f"The same work takes {asleep['median_us'] / hot['median_us']:.1f}x as long when the thread has slept "
-              "since the last move (most")
-            w("likely its caches and TLB go cold while the vCPU is idle on this paravirtualised VM; it has")
-            w("no performance counters to tell), and a 60 Hz drag pays that on every move. A thread that")
-            w("stays busy keeps most of the speed, which is what `stance-server --busy-poll` with a time")
-            w("longer than the moves' interval buys (the server section below).")
+            w(f"Ratios in this run, to back to back (medians): asleep {asleep['median_us'] / hot['median_us']:.1f}x, "
+              f"polling {polling['median_us'] / hot['median_us']:.1f}x, computing "
+              f"{computing['median_us'] / hot['median_us']:.1f}x. The same work is")
+            w("slower when it comes 16 ms after the last move, whatever the thread did meanwhile: the")
+            w("caches, TLB and branch predictors it warmed have been used by others (on a shared, paravirtualised")
+            w("VM that includes other guests and the host; it has no performance counters to tell which). A")
+            w("60 Hz drag pays that on every move.")
         w("")
 
 
