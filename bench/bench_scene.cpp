@@ -173,7 +173,11 @@ void between_moves(std::chrono::milliseconds pause, int between) {
 // doing `between` (between_moves) in between. Counters: the median and p90 of the moves, us.
 void BM_ServiceGoalMove(benchmark::State& state) {
   char dir_template[] = "/tmp/stance-bench-service.XXXXXX";
-  const std::filesystem::path dir = mkdtemp(dir_template);
+  if (mkdtemp(dir_template) == nullptr) {
+    state.SkipWithError("cannot make a data directory under /tmp");
+    return;
+  }
+  const std::filesystem::path dir = dir_template;
   boost::asio::io_context context;
   {
     SceneServiceConfig config;
