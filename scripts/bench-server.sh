@@ -4,10 +4,14 @@
 #   1. one client dragging a hand goal at 60 Hz: server pinned to core 0 with one thread (network
 #      and solving, the default sharing), the client on core 1;   target: round trip median
 #      <= 150 us. Also measured: the client on the server's core (no wake-up of an idle core per
-#      message), a client that busy-polls its socket (its own wake-up left out), server and
-#      client both busy-polling (--busy-poll 20000: longer than the 16.7 ms between moves, so
-#      neither side's thread sleeps during the drag), and the server with a solver thread of its own (--solver-threads 1: a hand-off to it
-#      and back per move), for the ratios.
+#      message), a client that busy-polls its socket (its own wake-up left out), the server
+#      busy-polling (--busy-poll 20000: longer than the 16.7 ms between moves, so its thread
+#      never sleeps during the drag) with a sleeping client, server and client both
+#      busy-polling, and the server with a solver thread of its own (--solver-threads 1: a
+#      hand-off to it and back per move), for the ratios. And the floor under these round trips
+#      (stance-loopback-floor): a goal.move-sized request answered at once by an echo with a
+#      frame-sized reply over loopback TCP, no server code in it, the echo on core 0 and the
+#      client on core 1: both sleeping between messages, the echo polling, both polling.
 #   2. 100 scenes, each dragged at 60 Hz by its own client, 10 s: server with its default threads
 #      (2, network and solving) on both cores, sharing them with the client;
 #      targets: round trip p99 <= 1 ms, no frame backlog (no frame dropped, no move coalesced).
@@ -16,8 +20,9 @@
 #      cores; reported: delivered frames per subscriber per second, server CPU and memory
 #   4. memory per idle scene: server RSS before and after creating 1,000 scenes;
 #      target: <= 100 KB per scene
-# Writes build-bench-server/{single,single_same_core,single_busy_client,single_busy_poll,
-# single_own_solver,scenes100,scenes100_own_solvers,subscribers1000,idle}.json and the section between
+# Writes build-bench-server/{single,single_same_core,single_busy_client,single_server_poll,
+# single_busy_poll,single_own_solver,floor,floor_echo_poll,floor_both_poll,scenes100,
+# scenes100_own_solvers,subscribers1000,idle}.json and the section between
 # <!-- server-bench:begin --> and <!-- server-bench:end --> of BENCHMARKS.md (appended when the
 # markers are missing; the rest of the file is left alone).
 #
@@ -40,11 +45,12 @@ else
 if [[ -z "${BUILD_DIR:-}" ]]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSTANCE_BUILD_TESTS=OFF \
     -DSTANCE_BUILD_BENCH=OFF >/dev/null
-  cmake --build "$build" --target stance-server stance-load -j2
+  cmake --build "$build" --target stance-server stance-load stance-loopback-floor -j2
 fi
 server="$build/server/stance-server"
 load="$build/clients/load/stance-load"
-[[ -x "$server" && -x "$load" ]] || { echo "missing $server or $load"; exit 1; }
+floor="$build/clients/load/stance-loopback-floor"
+[[ -x "$server" && -x "$load" && -x "$floor" ]] || { echo "missing $server, $load or $floor"; exit 1; }
 ulimit -n 8192 2>/dev/null || ulimit -n "$(ulimit -Hn)"
 cores=$(nproc)
 second_core=$((cores > 1 ? 1 : 0))
@@ -82,12 +88,31 @@ run_load single_busy_client "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 
 start_server 0 --threads 1 --busy-poll 20000
+run_load single_server_poll "$second_core" "${single_args[@]}"
+stop_server
+
+start_server 0 --threads 1 --busy-poll 20000
 run_load single_busy_poll "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 
 start_server 0 --threads 1 --solver-threads 1
 run_load single_own_solver "$second_core" "${single_args[@]}"
 stop_server
+
+# The floor: the same round trip over loopback TCP with no server code in it (an echo thread
+# answering 160 B with 2600 B at once), the echo on core 0 and the client on core 1, both
+# sleeping between messages, the echo polling, and both polling.
+floor_args=(--rate 60 --count "$((duration * 60))" --warmup 60 --echo-core 0
+  --client-core "$second_core" --spin-us 200)
+run_floor() {
+  local name=$1
+  shift
+  echo "== $name"
+  "$floor" "${floor_args[@]}" --json "$out/$name.json" "$@"
+}
+run_floor floor
+run_floor floor_echo_poll --echo-poll
+run_floor floor_both_poll --echo-poll --client-poll
 
 scenes_args=(--connections 100 --scenes 100 --rate 60 --duration "$duration" --warmup 1
   --threads 2 --drain 5)

@@ -12,8 +12,9 @@ from machine import busy, compiler, cores, cpu_model, replace_section
 
 md_path, out, load_before, load_after, duration = sys.argv[1:6]
 r = {n: json.load(open(os.path.join(out, n + ".json")))
-     for n in ("single", "single_same_core", "single_busy_client", "single_busy_poll",
-               "single_own_solver", "scenes100",
+     for n in ("single", "single_same_core", "single_busy_client", "single_server_poll",
+               "single_busy_poll",
+               "single_own_solver", "floor", "floor_echo_poll", "floor_both_poll", "scenes100",
                "scenes100_own_solvers", "subscribers1000", "idle")}
 
 def us(v):
@@ -74,6 +75,8 @@ row("1 client, 60 Hz, client on the server's core", "core 0 (1 thread), client o
     r["single_same_core"])
 row("1 client, 60 Hz, the client busy-polling its socket", "core 0 (1 thread); client on core 1 "
     "(`--busy-poll`)", r["single_busy_client"])
+row("1 client, 60 Hz, the server busy-polling", "core 0 (1 thread, `--busy-poll 20000`); client "
+    "on core 1", r["single_server_poll"])
 row("1 client, 60 Hz, server and client busy-polling", "core 0 (1 thread, `--busy-poll 20000`); "
     "client on core 1 (`--busy-poll`)", r["single_busy_poll"])
 row("1 client, 60 Hz, a solver thread of its own", "core 0 (1 network + 1 solver thread); "
@@ -106,6 +109,28 @@ lines.append("Ratios in this run, server and client busy-polling / neither (`--b
                  ratio(poll1["p50"], rt1["p50"]), ratio(poll1["p90"], rt1["p90"]),
                  ratio(poll1["p99"], rt1["p99"])))
 lines.append("")
+lines.append("The floor under these round trips (`stance-loopback-floor`, same run): a %d-byte request "
+             "(a `goal.move` in its WebSocket frame) answered at once with %d bytes (a frame) by an "
+             "echo thread over loopback TCP, at 60 Hz from its intended send time to the reply's "
+             "last byte, the echo on core 0 and the client on core 1. No server code is in it, so "
+             "no server answers faster on this machine." % (
+                 r["floor"]["config"]["request_bytes"], r["floor"]["config"]["reply_bytes"]))
+lines.append("")
+lines.append("| loopback floor | round trip p50 / p90 / p99 / p99.9 / max (us) | the server's round trip with the same sides, p50 | server / floor, p50 |")
+lines.append("|---|---:|---:|---:|")
+def floor_row(name, x, served):
+    f, s = x["round_trip_us"], served["round_trip_us"]
+    lines.append("| %s | %s / %s / %s / %s / %s | %s | %s |" % (
+        name, us(f["p50"]), us(f["p90"]), us(f["p99"]), us(f["p999"]), us(f["max"]),
+        us(s["p50"]), ratio(s["p50"], f["p50"])))
+floor_row("both sides sleeping between messages (the default)", r["floor"], single)
+floor_row("the echo polling, the client sleeping", r["floor_echo_poll"], r["single_server_poll"])
+floor_row("both polling", r["floor_both_poll"], r["single_busy_poll"])
+lines.append("")
+lines.append("(The server polling is `stance-server --busy-poll 20000`, the client polling "
+             "`stance-load --busy-poll`.) With both sides sleeping, the floor's median alone is "
+             "%sx the 150 us target." % ratio(r["floor"]["round_trip_us"]["p50"], 150.0))
+lines.append("")
 lines.append("| target | measured | ratio to target | status |")
 lines.append("|---|---:|---:|---|")
 lines.append("| 1 client: round trip median <= 150 us | %s us | %.2f | %s |" % (
@@ -122,7 +147,7 @@ lines.append("| 1,000 subscribers at 30 Hz: delivered rate, server CPU and memor
 lines.append("| memory per idle scene <= 100 KB | %.1f KB (%d scenes, RSS %.1f -> %.1f MB) | %.2f | %s |" % (
     per_scene_kb, idle["idle_scenes"]["count"], idle["idle_scenes"]["rss_before_bytes"] / 1e6,
     idle["idle_scenes"]["rss_after_bytes"] / 1e6, per_scene_kb / 100.0, status(per_scene_kb <= 100.0)))
-errors = {n: x["errors"] for n, x in r.items()}
+errors = {n: x["errors"] for n, x in r.items() if x.get("mode") != "floor"}
 lines.append("")
 lines.append("Errors per run: %s. JSON reports: `build-bench-server/*.json`." % ", ".join(
     "%s %d" % (n, e) for n, e in errors.items()))

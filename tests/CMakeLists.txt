@@ -56,6 +56,9 @@ set_tests_properties(load.rejects_a_bad_rate PROPERTIES PASS_REGULAR_EXPRESSION 
 add_test(NAME load.reports_an_unreachable_server COMMAND stance-load --url ws://127.0.0.1:1/ws -d 1)
 set_tests_properties(load.reports_an_unreachable_server PROPERTIES
   PASS_REGULAR_EXPRESSION "stance-load: connecting to ws://127.0.0.1:1/ws: connect: ")
+add_test(NAME load.floor_rejects_a_missing_cpu COMMAND stance-loopback-floor --echo-core 4096)
+set_tests_properties(load.floor_rejects_a_missing_cpu PROPERTIES
+  PASS_REGULAR_EXPRESSION "stance-loopback-floor: --echo-core: no CPU 4096 on this machine")
 # The container image builds as the run command does (no Docker engine here: its files are checked).
 add_test(NAME docker.image_builds_as_run_does
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/docker/check_image.py ${PROJECT_SOURCE_DIR})

@@ -24,6 +24,7 @@
 #include <boost/asio/strand.hpp>
 
 #include "drag_path.hpp"
+#include "duration_report.hpp"
 #include "frame_scan.hpp"
 #include "histogram.hpp"
 #include "move_tracker.hpp"
@@ -37,10 +38,6 @@ using std::chrono::duration_cast;
 using std::chrono::nanoseconds;
 
 namespace {
-
-constexpr std::uint64_t kNsPerUs = 1000;
-// Round trips and solve times in ns: 1 ns resolution, 3 significant digits from 1 us to 60 s.
-LogLinearHistogram duration_histogram() { return LogLinearHistogram(1, 60'000'000'000, 3); }
 
 std::int64_t ns(Clock::time_point t) {
   return duration_cast<nanoseconds>(t.time_since_epoch()).count();
@@ -158,22 +155,6 @@ struct Window {
   std::int64_t end = 0;
   bool contains(std::int64_t t) const { return t >= start && t < end; }
 };
-
-Json histogram_json(const LogLinearHistogram& h) {
-  const auto us = [](std::uint64_t v) { return static_cast<double>(v) / kNsPerUs; };
-  if (h.count() == 0) {
-    return Json{{"count", 0},      {"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr},
-                {"p999", nullptr}, {"max", nullptr}, {"min", nullptr}, {"mean", nullptr}};
-  }
-  return Json{{"count", h.count()},
-              {"p50", us(h.percentile(50.0))},
-              {"p90", us(h.percentile(90.0))},
-              {"p99", us(h.percentile(99.0))},
-              {"p999", us(h.percentile(99.9))},
-              {"max", us(h.max())},
-              {"min", us(h.min())},
-              {"mean", h.mean() / kNsPerUs}};
-}
 
 // Server counters at one moment.
 struct ServerSample {
