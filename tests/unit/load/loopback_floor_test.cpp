@@ -1,5 +1,7 @@
 #include "loopback_floor.hpp"
 
+#include <sched.h>
+
 #include <stdexcept>
 #include <string>
 
@@ -58,13 +60,26 @@ TEST(LoopbackFloor, LargeMessagesAreReassembled) {
   expect_sane(report, 10);
 }
 
+// The first CPU this process may run on (a container may not have CPU 0).
+int first_allowed_cpu() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return -1;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) return cpu;
+  }
+  return -1;
+}
+
 TEST(LoopbackFloor, PinsToTheCpusAsked) {
+  const int cpu = first_allowed_cpu();
+  ASSERT_GE(cpu, 0);
   FloorConfig c = quick();
-  c.echo_core = 0;
-  c.client_core = 0;
+  c.echo_core = cpu;
+  c.client_core = cpu;
   const nlohmann::json report = run_floor(c);
   expect_sane(report, 40);
-  EXPECT_EQ(report["config"]["echo_core"], 0);
+  EXPECT_EQ(report["config"]["echo_core"], cpu);
 }
 
 void expect_refused(FloorConfig c, const std::string& flag) {
