@@ -73,8 +73,22 @@ run_load() {
 
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 
+# The floor: the same round trip over loopback TCP with no server code in it (an echo process
+# answering 160 B with 2600 B at once), the echo on core 0 and the client on core 1. Each floor
+# runs just before the scenario with the same sides (sleeping or polling), so that the two see
+# the machine in the same state as far as it can be had.
+floor_args=(--rate 60 --count "$((duration * 60))" --warmup 60 --echo-core 0
+  --client-core "$second_core" --spin-us 200)
+run_floor() {
+  local name=$1
+  shift
+  echo "== $name"
+  "$floor" "${floor_args[@]}" --json "$out/$name.json" "$@"
+}
+
 single_args=(--connections 1 --scenes 1 --rate 60 --duration "$duration" --warmup 1 --threads 1
   --spin-us 200 --drain 5)
+run_floor floor
 start_server 0 --threads 1
 run_load single "$second_core" "${single_args[@]}"
 stop_server
@@ -87,10 +101,12 @@ start_server 0 --threads 1
 run_load single_busy_client "$second_core" "${single_args[@]}" --busy-poll
 stop_server
 
+run_floor floor_echo_poll --echo-poll
 start_server 0 --threads 1 --busy-poll 20000
 run_load single_server_poll "$second_core" "${single_args[@]}"
 stop_server
 
+run_floor floor_both_poll --echo-poll --client-poll
 start_server 0 --threads 1 --busy-poll 20000
 run_load single_busy_poll "$second_core" "${single_args[@]}" --busy-poll
 stop_server
@@ -98,21 +114,6 @@ stop_server
 start_server 0 --threads 1 --solver-threads 1
 run_load single_own_solver "$second_core" "${single_args[@]}"
 stop_server
-
-# The floor: the same round trip over loopback TCP with no server code in it (an echo thread
-# answering 160 B with 2600 B at once), the echo on core 0 and the client on core 1, both
-# sleeping between messages, the echo polling, and both polling.
-floor_args=(--rate 60 --count "$((duration * 60))" --warmup 60 --echo-core 0
-  --client-core "$second_core" --spin-us 200)
-run_floor() {
-  local name=$1
-  shift
-  echo "== $name"
-  "$floor" "${floor_args[@]}" --json "$out/$name.json" "$@"
-}
-run_floor floor
-run_floor floor_echo_poll --echo-poll
-run_floor floor_both_poll --echo-poll --client-poll
 
 scenes_args=(--connections 100 --scenes 100 --rate 60 --duration "$duration" --warmup 1
   --threads 2 --drain 5)

@@ -109,9 +109,10 @@ lines.append("Ratios in this run, server and client busy-polling / neither (`--b
                  ratio(poll1["p50"], rt1["p50"]), ratio(poll1["p90"], rt1["p90"]),
                  ratio(poll1["p99"], rt1["p99"])))
 lines.append("")
-lines.append("The floor under these round trips (`stance-loopback-floor`, same run): a %d-byte request "
+lines.append("The floor under these round trips (`stance-loopback-floor`, each run just before the "
+             "scenario with the same sides): a %d-byte request "
              "(a `goal.move` in its WebSocket frame) answered at once with %d bytes (a frame) by an "
-             "echo thread over loopback TCP, at 60 Hz from its intended send time to the reply's "
+             "echo process over loopback TCP, at 60 Hz from its intended send time to the reply's "
              "last byte, the echo on core 0 and the client on core 1. No server code is in it, so "
              "no server answers faster on this machine." % (
                  r["floor"]["config"]["request_bytes"], r["floor"]["config"]["reply_bytes"]))
@@ -127,9 +128,16 @@ floor_row("both sides sleeping between messages (the default)", r["floor"], sing
 floor_row("the echo polling, the client sleeping", r["floor_echo_poll"], r["single_server_poll"])
 floor_row("both polling", r["floor_both_poll"], r["single_busy_poll"])
 lines.append("")
+floor_p50 = r["floor"]["round_trip_us"]["p50"]
+if floor_p50 >= 150.0:
+    floor_says = ("With both sides sleeping, the floor's median alone is %sx the 150 us target: "
+                  "no server meets it on this machine without polling." % ratio(floor_p50, 150.0))
+else:
+    floor_says = ("With both sides sleeping, the floor's median is %s us, leaving %s us of the "
+                  "150 us target to the server and the client." % (us(floor_p50),
+                                                                   us(150.0 - floor_p50)))
 lines.append("(The server polling is `stance-server --busy-poll 20000`, the client polling "
-             "`stance-load --busy-poll`.) With both sides sleeping, the floor's median alone is "
-             "%sx the 150 us target." % ratio(r["floor"]["round_trip_us"]["p50"], 150.0))
+             "`stance-load --busy-poll`.) " + floor_says)
 lines.append("")
 lines.append("| target | measured | ratio to target | status |")
 lines.append("|---|---:|---:|---|")

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--reply-bytes", c.reply_bytes, "bytes answered per round trip (a frame)")
       ->capture_default_str();
-  app.add_option("--echo-core", c.echo_core, "CPU of the echo thread (-1: not pinned)")
+  app.add_option("--echo-core", c.echo_core, "CPU of the echo process (-1: not pinned)")
       ->capture_default_str();
   app.add_option("--client-core", c.client_core, "CPU of the client thread (-1: not pinned)")
       ->capture_default_str();

@@ -6,12 +6,16 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/epoll.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <stdexcept>
@@ -125,15 +129,17 @@ int epoll_for(int fd) {
   return epoll_fd;
 }
 
-// The echo: answers every request_bytes read with reply_bytes, until the client closes.
-void echo(const FloorConfig& c, int listener) {
+// The echo: answers every request_bytes read with reply_bytes, until the client closes. Runs in
+// a child process (the server is another process than its client), with its buffers made before
+// the fork.
+void echo(const FloorConfig& c, int listener, const std::vector<char>& reply,
+          std::vector<char>& buffer) {
   pin_to(c.echo_core);
   const Fd conn(::accept(listener, nullptr, nullptr));
   if (conn.get() < 0) fail("accept");
+  ::close(listener);
   no_delay(conn.get());
   const Fd epoll_fd(epoll_for(conn.get()));
-  const std::vector<char> reply(static_cast<std::size_t>(c.reply_bytes), 'f');
-  std::vector<char> buffer(64 * 1024);
   std::size_t pending = 0;  // bytes of requests not answered yet
   for (;;) {
     std::size_t got = 0;
@@ -144,6 +150,38 @@ void echo(const FloorConfig& c, int listener) {
          pending -= static_cast<std::size_t>(c.request_bytes)) {
       send_all(conn.get(), reply);
     }
+  }
+}
+
+// Starts the echo in a child process that dies with its parent; returns its pid.
+pid_t start_echo(const FloorConfig& c, int listener) {
+  const std::vector<char> reply(static_cast<std::size_t>(c.reply_bytes), 'f');
+  std::vector<char> buffer(64 * 1024);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) fail("fork");
+  if (pid > 0) return pid;
+  int status = 0;
+  try {
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent) _exit(1);
+    echo(c, listener, reply, buffer);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stance-loopback-floor: echo: %s\n", e.what());
+    status = 1;
+  }
+  _exit(status);
+}
+
+// Waits for the echo to end (killing it first when `kill_it`); throws when it failed.
+void finish_echo(pid_t pid, bool kill_it) {
+  if (kill_it) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) fail("waitpid");
+  }
+  if (!kill_it && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+    throw std::runtime_error(
+        fmt::format("loopback floor: the echo process failed (status {})", status));
   }
 }
 
@@ -183,14 +221,7 @@ nlohmann::json run_floor(const FloorConfig& c) {
     fail("getsockname");
   }
 
-  std::exception_ptr echo_error;
-  std::thread echo_thread([&] {
-    try {
-      echo(c, listener.get());
-    } catch (...) {
-      echo_error = std::current_exception();
-    }
-  });
+  const pid_t echo_pid = start_echo(c, listener.get());
 
   LogLinearHistogram round_trip = duration_histogram();
   LogLinearHistogram send_lag = duration_histogram();
@@ -234,12 +265,9 @@ nlohmann::json run_floor(const FloorConfig& c) {
   } catch (...) {
     client_error = std::current_exception();
   }
-  // The client's close (its Fd is gone) ends the echo; an echo still waiting for its connection
-  // is woken by shutting the listener.
-  ::shutdown(listener.get(), SHUT_RDWR);
-  echo_thread.join();
+  // The client's close (its Fd is gone) ends the echo; after a failure it is killed.
+  finish_echo(echo_pid, client_error != nullptr);
   if (client_error) std::rethrow_exception(client_error);
-  if (echo_error) std::rethrow_exception(echo_error);
 
   return {{"mode", "floor"},
           {"config",

@@ -1,6 +1,6 @@
 #pragma once
 /// The loopback floor: what a goal -> frame round trip costs on this machine with no server code
-/// in it. An echo thread answers every request of `request_bytes` with `reply_bytes` at once; the
+/// in it. An echo process answers every request of `request_bytes` with `reply_bytes` at once; the
 /// client sends the requests on an open-loop schedule at `rate` Hz and times each from its
 /// intended send time to the last byte of its reply, as stance-load times a goal.move to its
 /// frame. Plain TCP sockets on 127.0.0.1 with TCP_NODELAY, each side on a core of its own and
@@ -25,7 +25,7 @@ struct FloorConfig {
   int warmup = 60;           ///< round trips before the measured ones
   int request_bytes = 160;   ///< a goal.move notification in its WebSocket frame
   int reply_bytes = 2600;    ///< a frame notification with the default fields in its frame
-  int echo_core = 0;         ///< CPU the echo thread runs on (-1: wherever the kernel puts it)
+  int echo_core = 0;         ///< CPU the echo process runs on (-1: wherever the kernel puts it)
   int client_core = 1;       ///< CPU the client thread runs on (-1: wherever the kernel puts it)
   bool echo_poll = false;    ///< the echo polls its socket instead of sleeping in epoll_wait
   bool client_poll = false;  ///< the client polls its socket instead of sleeping in epoll_wait
