@@ -235,10 +235,20 @@ def frame_section(w, runs):
             w(f"Ratios in this run, to back to back (medians): asleep {asleep['median_us'] / hot['median_us']:.1f}x, "
               f"polling {polling['median_us'] / hot['median_us']:.1f}x, computing "
               f"{computing['median_us'] / hot['median_us']:.1f}x. The same work is")
-            w("slower when it comes 16 ms after the last move, whatever the thread did meanwhile: the")
-            w("caches, TLB and branch predictors it warmed have been used by others (on a shared, paravirtualised")
-            w("VM that includes other guests and the host; it has no performance counters to tell which). A")
-            w("60 Hz drag pays that on every move.")
+            r_asleep = asleep["median_us"] / hot["median_us"]
+            r_busy = max(polling["median_us"], computing["median_us"]) / hot["median_us"]
+            if r_busy <= 1.0 + (r_asleep - 1.0) / 2.0:
+                w("slower when it comes 16 ms after the last move, and most when the thread slept in")
+                w("between: a thread that keeps its vCPU busy (polling or computing) finds its caches")
+                w("nearly as it left them, a sleeping one comes back to caches, TLB and branch predictors")
+                w("that others used meanwhile (on a shared, paravirtualised VM that includes other guests")
+                w("and the host; it has no performance counters to tell which). The server's threads")
+                w("sleep between the moves of a 60 Hz drag unless `--busy-poll` keeps them awake.")
+            else:
+                w("slower when it comes 16 ms after the last move, whatever the thread did meanwhile: the")
+                w("caches, TLB and branch predictors it warmed have been used by others (on a shared,")
+                w("paravirtualised VM that includes other guests and the host; it has no performance")
+                w("counters to tell which). A 60 Hz drag pays that on every move.")
         w("")
 
 
