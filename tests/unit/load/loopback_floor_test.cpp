@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -93,30 +94,21 @@ void expect_refused(FloorConfig c, const std::string& flag) {
 }
 
 TEST(LoopbackFloor, RefusesBadSettingsByName) {
-  FloorConfig c = quick();
-  c.rate = 0;
-  expect_refused(c, "--rate");
-  c = quick();
-  c.count = 0;
-  expect_refused(c, "--count");
-  c = quick();
-  c.warmup = -1;
-  expect_refused(c, "--warmup");
-  c = quick();
-  c.request_bytes = 0;
-  expect_refused(c, "--request-bytes");
-  c = quick();
-  c.reply_bytes = (1 << 20) + 1;
-  expect_refused(c, "--reply-bytes");
-  c = quick();
-  c.spin_us = -1;
-  expect_refused(c, "--spin-us");
-  c = quick();
-  c.echo_core = 4096;
-  expect_refused(c, "--echo-core");
-  c = quick();
-  c.client_core = -2;
-  expect_refused(c, "--client-core");
+  const std::pair<const char*, void (*)(FloorConfig&)> cases[] = {
+      {"--rate", [](FloorConfig& c) { c.rate = 0; }},
+      {"--count", [](FloorConfig& c) { c.count = 0; }},
+      {"--warmup", [](FloorConfig& c) { c.warmup = -1; }},
+      {"--request-bytes", [](FloorConfig& c) { c.request_bytes = 0; }},
+      {"--reply-bytes", [](FloorConfig& c) { c.reply_bytes = (1 << 20) + 1; }},
+      {"--spin-us", [](FloorConfig& c) { c.spin_us = -1; }},
+      {"--echo-core", [](FloorConfig& c) { c.echo_core = 4096; }},
+      {"--client-core", [](FloorConfig& c) { c.client_core = -2; }},
+  };
+  for (const auto& [flag, spoil] : cases) {
+    FloorConfig c = quick();
+    spoil(c);
+    expect_refused(c, flag);
+  }
 }
 
 TEST(LoopbackFloor, SummarySaysTheModesAndMedian) {
