@@ -94,9 +94,15 @@ void send_all(int fd, const std::vector<char>& bytes) {
 }
 
 // Blocks (sleeping in epoll_wait, or polling) until at least one byte is read. Returns false
-// when the peer closed the connection.
+// when the peer closed the connection; throws when nothing came within timeout_ms (-1: no limit).
 bool read_some(int fd, int epoll_fd, bool poll, std::vector<char>& buffer, std::size_t& got,
                int timeout_ms) {
+  const std::int64_t deadline =
+      timeout_ms < 0 ? INT64_MAX : now_ns() + static_cast<std::int64_t>(timeout_ms) * 1'000'000;
+  const auto timed_out = [timeout_ms] {
+    return std::runtime_error(
+        fmt::format("loopback floor: nothing to read within {} ms", timeout_ms));
+  };
   for (;;) {
     const ssize_t n = ::recv(fd, buffer.data(), buffer.size(), MSG_DONTWAIT);
     if (n > 0) {
@@ -105,14 +111,14 @@ bool read_some(int fd, int epoll_fd, bool poll, std::vector<char>& buffer, std::
     }
     if (n == 0) return false;
     if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) fail("recv");
-    if (poll) continue;
+    if (poll) {
+      if (now_ns() > deadline) throw timed_out();
+      continue;
+    }
     epoll_event event{};
     const int ready = epoll_wait(epoll_fd, &event, 1, timeout_ms);
     if (ready < 0 && errno != EINTR) fail("epoll_wait");
-    if (ready == 0) {
-      throw std::runtime_error(
-          fmt::format("loopback floor: nothing to read within {} ms", timeout_ms));
-    }
+    if (ready == 0) throw timed_out();
   }
 }
 
