@@ -1,5 +1,6 @@
 add_library(stance_scene
   json_io.cpp
+  journal_writer.cpp
   scene_state.cpp
   scene_store.cpp
   scene.cpp

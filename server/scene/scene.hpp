@@ -58,8 +58,8 @@ struct Scene {
   bool solved = false;                        ///< report belongs to the current posture
   std::deque<SceneState> undo;                ///< older states, newest at the back
   std::deque<SceneState> redo;                ///< undone states, newest undone at the back
-  std::string last_edit;  ///< what the last edit was, to fold a drag into one undo step
-  std::unique_ptr<SceneStore> store;
+  std::string last_edit;              ///< what the last edit was, to fold a drag into one undo step
+  std::shared_ptr<SceneStore> store;  ///< shared with the journal writer's jobs
   bool journal_dirty = false;  ///< state changed by goal.move notifications, not yet journaled
   std::vector<Subscription> subscriptions;
   std::map<std::uint64_t, std::weak_ptr<net::Peer>> members;  ///< peers that used the scene

@@ -19,6 +19,7 @@
 
 #include "common/check.hpp"
 #include "net/rpc.hpp"
+#include "scene/journal_writer.hpp"
 #include "scene/json_io.hpp"
 #include "scene/scene_methods.hpp"
 #include "timeline/action_json.hpp"
@@ -85,6 +86,14 @@ struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
   std::mutex moves_mutex;
   std::vector<Move> moves;
   bool drain_posted = false;
+
+  // The newest state of a drag waiting for the journal writer; one job per scene at a time writes
+  // whatever is newest when it runs, so a writer that falls behind holds one state per scene.
+  struct JournalBox {
+    std::mutex mutex;
+    std::optional<SceneState> state;
+  };
+  std::shared_ptr<JournalBox> journal_box = std::make_shared<JournalBox>();
 };
 
 struct SceneService::Impl {
@@ -106,6 +115,7 @@ struct SceneService::Impl {
 
   SceneServiceConfig config;
   std::optional<asio::thread_pool> pool;  ///< the service's own threads, when it has any
+  JournalWriter writer;                   ///< writes drags' journal records off these threads
   mutable std::shared_mutex mutex;        // guards `scenes`
   std::map<std::string, std::shared_ptr<SceneEntry>> scenes;
   std::atomic<std::uint64_t> next_scene{2};
@@ -143,7 +153,7 @@ struct SceneService::Impl {
         auto figure = scene_figure(params);
         auto scene = std::make_unique<Scene>(id, figure, state_from_json(figure->model, *state));
         apply_posture(figure->model, scene->state.posture, scene->data);
-        scene->store = std::make_unique<SceneStore>(dir.path());
+        scene->store = std::make_shared<SceneStore>(dir.path());
         solve_report(*scene);
         add(std::move(scene));
         if (id.size() > 1 && id[0] == 's') {
@@ -184,7 +194,7 @@ struct SceneService::Impl {
     auto figure = scene_figure(params);
     auto scene = std::make_unique<Scene>(id, figure, initial_state(*figure, std::move(name)));
     apply_posture(figure->model, scene->state.posture, scene->data);
-    scene->store = std::make_unique<SceneStore>(scene_dir(id));
+    scene->store = std::make_shared<SceneStore>(scene_dir(id));
     scene->store->snapshot(state_to_json(figure->model, scene->state));
     solve_report(*scene);
     return add(std::move(scene));
@@ -268,23 +278,44 @@ struct SceneService::Impl {
     e.journal_timer_armed = true;
     e.journal_timer.expires_after(std::chrono::milliseconds(50));
     // The handler keeps the entry alive: a deleted scene's cancelled timer still runs it.
-    e.journal_timer.async_wait([self = e.shared_from_this()](const boost::system::error_code&) {
-      self->journal_timer_armed = false;
-      journal_now(*self);
-    });
+    e.journal_timer.async_wait(
+        [this, self = e.shared_from_this()](const boost::system::error_code&) {
+          self->journal_timer_armed = false;
+          journal_now(*self);
+        });
   }
 
-  static void journal_now(SceneEntry& e) {
+  // Hands the scene's state, changed by goal.move notifications since the last record, to the
+  // journal writer (the strand goes on with moves and frames meanwhile). The record is written
+  // unless an edit stored a newer state first; one that cannot be written is logged (the
+  // notifications were never acknowledged) and the next move journals the drag again.
+  void journal_now(SceneEntry& e) {
     Scene& scene = *e.scene;
     if (e.deleted) return;
     if (scene.change_pending) notify_changed(scene, scene.change_editor, "goal.move");
     if (!scene.journal_dirty) return;
-    try {
-      scene.store->append(state_to_json(scene.figure->model, scene.state), false);
-      scene.journal_dirty = false;
-    } catch (const StorageError& err) {
-      spdlog::error("scene '{}': goal moves not journaled: {}", scene.id, err.what());
+    scene.journal_dirty = false;
+    const std::shared_ptr<SceneEntry::JournalBox>& box = e.journal_box;
+    bool post = false;
+    {
+      std::lock_guard lock(box->mutex);
+      post = !box->state;
+      box->state = scene.state;
     }
+    if (!post) return;  // the job already queued writes this newer state
+    writer.post([box, store = scene.store, figure = scene.figure, id = scene.id] {
+      std::optional<SceneState> state;
+      {
+        std::lock_guard lock(box->mutex);
+        state.swap(box->state);
+      }
+      if (!state) return;
+      try {
+        store->append(state_to_json(figure->model, *state), false);
+      } catch (const StorageError& err) {
+        spdlog::error("scene '{}': goal moves not journaled: {}", id, err.what());
+      }
+    });
   }
 
   void observe(const PostureReport& report) {
@@ -838,19 +869,21 @@ void SceneService::flush() {
     std::shared_lock lock(impl_->mutex);
     for (const auto& [id, e] : impl_->scenes) entries.push_back(e);
   }
+  Impl& impl = *impl_;
   for (const auto& e : entries) {
-    if (!impl_->running()) {  // nothing else can touch the scene now
-      Impl::journal_now(*e);
+    if (!impl.running()) {  // nothing else can touch the scene now
+      impl.journal_now(*e);
       continue;
     }
     std::promise<void> done;
     auto future = done.get_future();
-    asio::post(e->strand, [&e, &done] {
-      Impl::journal_now(*e);
+    asio::post(e->strand, [&impl, &e, &done] {
+      impl.journal_now(*e);
       done.set_value();
     });
     future.wait();
   }
+  impl.writer.drain();
 }
 
 void SceneService::on_connect(const net::PeerPtr& peer) {

@@ -45,7 +45,8 @@ void sync_dir(const fs::path& dir) {
 
 std::uint64_t rev_of(const nlohmann::json& state) {
   const auto it = state.find("rev");
-  return it != state.end() && it->is_number_unsigned() ? it->get<std::uint64_t>() : 0;
+  if (it == state.end() || !it->is_number_integer()) return 0;
+  return it->is_number_unsigned() || it->get<std::int64_t>() >= 0 ? it->get<std::uint64_t>() : 0;
 }
 
 }  // namespace
@@ -96,7 +97,10 @@ void SceneStore::cut_torn_tail(const fs::path& path) {
   }
 }
 
-void SceneStore::append(const nlohmann::json& state, bool sync) {
+bool SceneStore::append(const nlohmann::json& state, bool sync) {
+  std::lock_guard lock(mutex_);
+  const std::uint64_t rev = rev_of(state);
+  if (removed_ || (appended_ > 0 && rev < newest_rev_)) return false;
   const fs::path path = dir_ / "journal.jsonl";
   const off_t before = ::lseek(journal_fd_, 0, SEEK_END);
   std::string line = state.dump();
@@ -111,18 +115,31 @@ void SceneStore::append(const nlohmann::json& state, bool sync) {
     }
     throw;
   }
+  newest_rev_ = rev;
+  ++appended_;
   if (++records_ >= compact_every) {
     // The edit is stored (its line is in the journal); a compaction that fails leaves the journal
     // as it was and is tried again at the next record, so it must not fail the edit.
     try {
-      snapshot(state);
+      snapshot_locked(state);
     } catch (const StorageError& err) {
       spdlog::warn("{}: compaction failed, kept the journal: {}", dir_.string(), err.what());
     }
   }
+  return true;
 }
 
 void SceneStore::snapshot(const nlohmann::json& state) {
+  std::lock_guard lock(mutex_);
+  snapshot_locked(state);
+}
+
+std::size_t SceneStore::records() const {
+  std::lock_guard lock(mutex_);
+  return records_;
+}
+
+void SceneStore::snapshot_locked(const nlohmann::json& state) {
   const fs::path tmp = dir_ / "snapshot.json.tmp";
   const fs::path path = dir_ / "snapshot.json";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -170,6 +187,7 @@ std::optional<nlohmann::json> SceneStore::load(const fs::path& dir) {
 }
 
 void SceneStore::remove() {
+  std::lock_guard lock(mutex_);
   // Renamed away first, in one step that is synced, so that a crash mid-removal never leaves
   // half a scene (a snapshot without its journal) to be restored at an older revision.
   const fs::path gone =
@@ -178,6 +196,7 @@ void SceneStore::remove() {
   fs::remove_all(gone, ec);
   fs::rename(dir_, gone, ec);
   if (ec) throw StorageError("cannot remove " + dir_.string() + ": " + ec.message());
+  removed_ = true;
   if (journal_fd_ >= 0) ::close(journal_fd_);
   journal_fd_ = -1;
   try {

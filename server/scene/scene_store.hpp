@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -37,8 +38,13 @@ class SceneStore {
   /// Appends `state` (one JSON line); with `sync`, fdatasync before returning. Throws
   /// StorageError, leaving the journal as it was. Compacts into a new snapshot every
   /// `compact_every` records (a compaction that fails is logged and tried again at the next
-  /// record: the edit is stored all the same).
-  void append(const nlohmann::json& state, bool sync);
+  /// record: the edit is stored all the same). Returns false, writing nothing, for a state whose
+  /// `rev` is below the newest this store appended (a journal writer that serialised it before a
+  /// newer edit was stored) and once the store was removed.
+  ///
+  /// The store may be used from several threads (the scene's strand and the journal writer): its
+  /// operations take turns.
+  bool append(const nlohmann::json& state, bool sync);
   /// Replaces the snapshot with `state` atomically and empties the journal.
   void snapshot(const nlohmann::json& state);
   /// The newest state stored in `dir`: the last complete journal line, else the snapshot; nullopt
@@ -54,15 +60,20 @@ class SceneStore {
   static constexpr std::string_view kRemovedPrefix = ".removed-";
 
   const std::filesystem::path& dir() const { return dir_; }
-  std::size_t records() const { return records_; }
+  std::size_t records() const;
   static constexpr std::size_t compact_every = 256;
 
  private:
   void open_journal();
+  void snapshot_locked(const nlohmann::json& state);
   void cut_torn_tail(const std::filesystem::path& path);
   std::filesystem::path dir_;
+  mutable std::mutex mutex_;  // guards everything below
   int journal_fd_ = -1;
-  std::size_t records_ = 0;
+  std::size_t records_ = 0;       ///< journal lines since the snapshot
+  std::size_t appended_ = 0;      ///< records this store appended
+  std::uint64_t newest_rev_ = 0;  ///< the rev of the newest of them
+  bool removed_ = false;
 };
 
 }  // namespace stance

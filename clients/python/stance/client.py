@@ -698,7 +698,7 @@ class Client:
         """``goal.move``: moves a constraint's target (a drag step).
 
         By default a notification: returns None at once, the server coalesces moves that arrive
-        during a solve and journals them within 50 ms, and a bad move is silently ignored. With
+        during a solve and journals them every 50 ms, and a bad move is silently ignored. With
         ``wait=True`` a request: returns the scene's rev once a solve has included the move and
         it is on disk (and raises on a bad move).
         """

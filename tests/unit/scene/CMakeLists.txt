@@ -1,3 +1,4 @@
 stance_add_test(scene_state_test scene_state_test.cpp stance_scene)
 stance_add_test(scene_store_test scene_store_test.cpp stance_scene)
 stance_add_test(scene_service_test scene_service_test.cpp stance_scene)
+stance_add_test(journal_writer_test journal_writer_test.cpp stance_scene)

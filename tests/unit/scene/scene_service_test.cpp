@@ -593,6 +593,29 @@ TEST_F(SceneServiceTest, EveryAcknowledgedEditSurvivesARestartExactly) {
   EXPECT_EQ(c.result("scene.list")["scenes"].size(), 2u);
 }
 
+// goal.move notifications are never acknowledged; the journal writer stores the drag within
+// the 50 ms flush all the same, off the scene's threads, with no shutdown flush needed.
+TEST_F(SceneServiceTest, ADragIsOnDiskWithinAFlushWithoutBeingAcknowledged) {
+  Client c(*service, 1);
+  const json hand = c.site("right_palm");
+  const std::uint64_t id = c.add_goal("right_palm", hand);
+  for (int i = 1; i <= 10; ++i) {
+    const json goal = {hand[0].get<double>(), hand[1].get<double>() + 0.01 * i,
+                       hand[2].get<double>()};
+    c.notify("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
+  }
+  const std::uint64_t rev = c.result("scene.get", {{"scene", "default"}})["rev"];
+  const fs::path scene_dir = dir / "scenes" / "default";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  std::uint64_t stored = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (const auto state = SceneStore::load(scene_dir)) stored = (*state)["rev"];
+    if (stored == rev) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(stored, rev);
+}
+
 TEST_F(SceneServiceTest, ATornLastRecordIsIgnored) {
   json good;
   {

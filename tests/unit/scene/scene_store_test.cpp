@@ -1,7 +1,9 @@
 #include "scene/scene_store.hpp"
 
+#include <atomic>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -103,6 +105,49 @@ TEST_F(StoreTest, OlderJournalLinesBehindASnapshotDoNotWin) {
          << "\n";
   }
   EXPECT_EQ((*SceneStore::load(dir))["rev"], 5);
+}
+
+// A journal writer that serialised a drag's state before an edit stored a newer one cannot put
+// the older state behind it.
+TEST_F(StoreTest, AnOlderStateThanTheNewestAppendedIsNotWritten) {
+  SceneStore store(dir);
+  EXPECT_TRUE(store.append(json{{"rev", 4}, {"x", "edit"}}, true));
+  EXPECT_FALSE(store.append(json{{"rev", 3}, {"x", "drag"}}, false));
+  EXPECT_EQ(store.records(), 1u);
+  EXPECT_EQ((*SceneStore::load(dir))["x"], "edit");
+  EXPECT_TRUE(store.append(json{{"rev", 5}, {"x", "next"}}, false));
+  EXPECT_EQ((*SceneStore::load(dir))["x"], "next");
+}
+
+TEST_F(StoreTest, NothingIsAppendedOnceTheStoreIsRemoved) {
+  SceneStore store(dir);
+  store.append(json{{"rev", 1}}, true);
+  store.remove();
+  EXPECT_FALSE(store.append(json{{"rev", 2}}, false));
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+// The scene's strand and the journal writer append to one store from two threads: every line
+// is whole, and the newest state is what a restart loads.
+TEST_F(StoreTest, AppendsFromTwoThreadsTakeTurns) {
+  SceneStore store(dir);
+  std::atomic<std::uint64_t> rev{0};
+  const auto appender = [&](bool sync) {
+    for (int i = 0; i < 300; ++i) {
+      const std::uint64_t r = ++rev;
+      store.append(json{{"rev", r}, {"pad", std::string(200, sync ? 's' : 'a')}},
+                   sync && i % 50 == 0);
+    }
+  };
+  std::thread a(appender, false), b(appender, true);
+  a.join();
+  b.join();
+  std::ifstream journal(dir / "journal.jsonl");
+  std::string line;
+  while (std::getline(journal, line)) {
+    EXPECT_FALSE(json::parse(line, nullptr, false).is_discarded()) << line.substr(0, 80);
+  }
+  EXPECT_EQ((*SceneStore::load(dir))["rev"], rev.load());
 }
 
 TEST_F(StoreTest, AFailedWriteThrowsAndRemoveDeletesEverything) {
