@@ -249,6 +249,14 @@ struct SceneService::Impl {
     return p;
   }
 
+  // Appends `state` to the scene's journal and syncs it; throws StorageError when it is not
+  // stored (a full disk; a removed store, which no edit should reach).
+  static void store_synced(Scene& scene, const SceneState& state) {
+    if (!scene.store->append(state_to_json(scene.figure->model, state), true)) {
+      throw StorageError("the scene's files have been removed");
+    }
+  }
+
   // Makes `next`/`data` the scene's state: journals first (the edit is lost, not half-applied,
   // when that fails), then pushes the undo history.
   void commit(SceneEntry& e, SceneState next, Data data, std::string_view what, bool sync,
@@ -257,7 +265,7 @@ struct SceneService::Impl {
     next.posture = posture_of(data);
     next.rev = scene.state.rev + 1;
     if (sync) {
-      scene.store->append(state_to_json(scene.figure->model, next), true);
+      store_synced(scene, next);
       scene.journal_dirty = false;
     } else {
       scene.journal_dirty = true;
@@ -435,7 +443,7 @@ struct SceneService::Impl {
         Data data(scene.figure->model);
         apply_posture(scene.figure->model, target.posture, data);
         target.rev = scene.state.rev + 1;
-        scene.store->append(state_to_json(scene.figure->model, target), true);
+        store_synced(scene, target);
         from.pop_back();
         auto& to = undo ? scene.redo : scene.undo;
         to.push_back(std::move(scene.state));

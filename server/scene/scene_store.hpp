@@ -38,9 +38,9 @@ class SceneStore {
   /// Appends `state` (one JSON line); with `sync`, fdatasync before returning. Throws
   /// StorageError, leaving the journal as it was. Compacts into a new snapshot every
   /// `compact_every` records (a compaction that fails is logged and tried again at the next
-  /// record: the edit is stored all the same). Returns false, writing nothing, for a state whose
-  /// `rev` is below the newest this store appended (a journal writer that serialised it before a
-  /// newer edit was stored) and once the store was removed.
+  /// record: the edit is stored all the same). Returns false, writing nothing, once the store was
+  /// removed, and for a state appended without `sync` whose `rev` is below the newest this store
+  /// appended (a journal writer that serialised it before a newer edit was stored).
   ///
   /// The store may be used from several threads (the scene's strand and the journal writer): its
   /// operations take turns.
