@@ -115,8 +115,10 @@ struct SceneService::Impl {
 
   SceneServiceConfig config;
   std::optional<asio::thread_pool> pool;  ///< the service's own threads, when it has any
-  JournalWriter writer;                   ///< writes drags' journal records off these threads
-  mutable std::shared_mutex mutex;        // guards `scenes`
+  /// Writes drags' journal records off these threads; shared with the journal timers' handlers,
+  /// which may outlive the service on a context that keeps running.
+  std::shared_ptr<JournalWriter> writer = std::make_shared<JournalWriter>();
+  mutable std::shared_mutex mutex;  // guards `scenes`
   std::map<std::string, std::shared_ptr<SceneEntry>> scenes;
   std::atomic<std::uint64_t> next_scene{2};
   std::atomic<std::uint64_t> next_subscription{1};
@@ -287,9 +289,9 @@ struct SceneService::Impl {
     e.journal_timer.expires_after(std::chrono::milliseconds(50));
     // The handler keeps the entry alive: a deleted scene's cancelled timer still runs it.
     e.journal_timer.async_wait(
-        [this, self = e.shared_from_this()](const boost::system::error_code&) {
+        [writer = writer, self = e.shared_from_this()](const boost::system::error_code&) {
           self->journal_timer_armed = false;
-          journal_now(*self);
+          journal_now(*writer, *self);
         });
   }
 
@@ -297,7 +299,7 @@ struct SceneService::Impl {
   // journal writer (the strand goes on with moves and frames meanwhile). The record is written
   // unless an edit stored a newer state first; one that cannot be written is logged (the
   // notifications were never acknowledged) and the next move journals the drag again.
-  void journal_now(SceneEntry& e) {
+  static void journal_now(JournalWriter& writer, SceneEntry& e) {
     Scene& scene = *e.scene;
     if (e.deleted) return;
     if (scene.change_pending) notify_changed(scene, scene.change_editor, "goal.move");
@@ -880,18 +882,18 @@ void SceneService::flush() {
   Impl& impl = *impl_;
   for (const auto& e : entries) {
     if (!impl.running()) {  // nothing else can touch the scene now
-      impl.journal_now(*e);
+      Impl::journal_now(*impl.writer, *e);
       continue;
     }
     std::promise<void> done;
     auto future = done.get_future();
     asio::post(e->strand, [&impl, &e, &done] {
-      impl.journal_now(*e);
+      Impl::journal_now(*impl.writer, *e);
       done.set_value();
     });
     future.wait();
   }
-  impl.writer.drain();
+  impl.writer->drain();
 }
 
 void SceneService::on_connect(const net::PeerPtr& peer) {
