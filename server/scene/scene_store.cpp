@@ -100,7 +100,7 @@ void SceneStore::cut_torn_tail(const fs::path& path) {
 bool SceneStore::append(const nlohmann::json& state, bool sync) {
   std::lock_guard lock(mutex_);
   const std::uint64_t rev = rev_of(state);
-  if (removed_ || (!sync && appended_ > 0 && rev < newest_rev_)) return false;
+  if (removed_ || (!sync && rev < newest_rev_)) return false;
   const fs::path path = dir_ / "journal.jsonl";
   const off_t before = ::lseek(journal_fd_, 0, SEEK_END);
   std::string line = state.dump();
@@ -116,7 +116,6 @@ bool SceneStore::append(const nlohmann::json& state, bool sync) {
     throw;
   }
   newest_rev_ = std::max(newest_rev_, rev);
-  ++appended_;
   if (++records_ >= compact_every) {
     // The edit is stored (its line is in the journal); a compaction that fails leaves the journal
     // as it was and is tried again at the next record, so it must not fail the edit.

@@ -71,8 +71,7 @@ class SceneStore {
   mutable std::mutex mutex_;  // guards everything below
   int journal_fd_ = -1;
   std::size_t records_ = 0;       ///< journal lines since the snapshot
-  std::size_t appended_ = 0;      ///< records this store appended
-  std::uint64_t newest_rev_ = 0;  ///< the rev of the newest of them
+  std::uint64_t newest_rev_ = 0;  ///< the newest rev this store appended (0: none)
   bool removed_ = false;
 };
 

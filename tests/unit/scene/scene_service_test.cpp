@@ -656,6 +656,42 @@ TEST_F(SceneServiceTest, ADeletionInterruptedByACrashIsNeverRestored) {
   EXPECT_FALSE(fs::exists(renamed));
 }
 
+// A drag's records that the journal writer cannot write (a full disk) are logged; the drag goes
+// on, its moves are solved and framed, and the service stops cleanly.
+TEST_F(SceneServiceTest, ADragOnAFullDiskGoesOnWithoutItsRecords) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this system";
+  const fs::path scene_dir = dir / "scenes" / "default";
+  std::uint64_t id = 0;
+  json hand;
+  {
+    Client c(*service, 1);
+    hand = c.site("right_palm");
+    id = c.add_goal("right_palm", hand);
+  }
+  // The stored state (with the goal) becomes the snapshot; the journal a device that is full.
+  service.reset();
+  { std::ofstream(scene_dir / "snapshot.json") << SceneStore::load(scene_dir)->dump() << "\n"; }
+  fs::remove(scene_dir / "journal.jsonl");
+  fs::create_symlink("/dev/full", scene_dir / "journal.jsonl");
+  service = make_service(dir);
+  Client c(*service, 2);
+  const std::uint64_t rev = c.result("scene.get", {{"scene", "default"}})["rev"];
+  for (int i = 1; i <= 5; ++i) {
+    const json goal = {hand[0].get<double>(), hand[1].get<double>() + 0.01 * i,
+                       hand[2].get<double>()};
+    c.notify("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", goal}});
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));  // past journal flushes
+  }
+  service->flush();  // waits for the writer, whose failures are logged, not thrown
+  const json state = c.result("scene.get", {{"scene", "default"}});
+  EXPECT_GT(state["rev"].get<std::uint64_t>(), rev);  // the moves were solved all the same
+  EXPECT_LT(dist(c.site("right_palm"),
+                 json{hand[0].get<double>(), hand[1].get<double>() + 0.05, hand[2].get<double>()}),
+            2e-3);
+  service.reset();
+  fs::remove(scene_dir / "journal.jsonl");
+}
+
 TEST_F(SceneServiceTest, AFullDiskRejectsTheEditInsteadOfAcknowledgingIt) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this system";
   Client c(*service, 1);
