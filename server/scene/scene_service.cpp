@@ -77,6 +77,9 @@ struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
   bool ticking = false;
   SteadyClock::time_point last_tick{};
   bool deleted = false;
+  /// The service is gone (destroyed while a shared context runs on): a handler still queued on
+  /// the strand or a timer returns without touching it.
+  bool detached = false;
 
   // goal.move requests waiting for the next solve, filled from the I/O threads.
   struct Move {
@@ -112,6 +115,50 @@ struct SceneService::Impl {
   // Whether queued work can still run: false once a shared context has been stopped (the
   // server's shutdown), when only the stopping thread is left.
   bool running() const { return pool || !config.io_context->stopped(); }
+
+  // Runs `fn` on the entry's strand, unless the service is gone by then. Every handler the
+  // service queues goes through here or checks `detached` first: on a shared context it may
+  // run after the service's destructor.
+  template <typename Fn>
+  static void on_strand(const std::shared_ptr<SceneEntry>& entry, Fn fn) {
+    asio::post(entry->strand, [entry, fn = std::move(fn)]() mutable {
+      if (!entry->detached) fn();
+    });
+  }
+
+  // Runs fn(entry) for every scene on its strand and waits for all of them; on a shared context
+  // that has been stopped, runs it on this thread (nothing else can touch the scenes then). Not
+  // from a thread of the context.
+  template <typename Fn>
+  void on_every_strand(Fn fn) {
+    std::vector<std::shared_ptr<SceneEntry>> entries;
+    {
+      std::shared_lock lock(mutex);
+      for (const auto& [id, e] : scenes) entries.push_back(e);
+    }
+    for (const auto& e : entries) {
+      if (!running()) {
+        fn(*e);
+        continue;
+      }
+      std::promise<void> done;
+      auto future = done.get_future();
+      asio::post(e->strand, [&fn, &e, &done] {
+        fn(*e);
+        done.set_value();
+      });
+      future.wait();
+    }
+  }
+
+  // The service is going: whatever is still queued for the scene, or armed on its timers, will
+  // find it detached.
+  static void detach(SceneEntry& e) {
+    e.detached = true;
+    e.frame_timer.cancel();
+    e.journal_timer.cancel();
+    e.tick_timer.cancel();
+  }
 
   SceneServiceConfig config;
   std::optional<asio::thread_pool> pool;  ///< the service's own threads, when it has any
@@ -301,7 +348,7 @@ struct SceneService::Impl {
   // notifications were never acknowledged) and the next move journals the drag again.
   static void journal_now(JournalWriter& writer, SceneEntry& e) {
     Scene& scene = *e.scene;
-    if (e.deleted) return;
+    if (e.deleted || e.detached) return;
     if (scene.change_pending) notify_changed(scene, scene.change_editor, "goal.move");
     if (!scene.journal_dirty) return;
     scene.journal_dirty = false;
@@ -412,6 +459,7 @@ struct SceneService::Impl {
       e.frame_timer.expires_at(earliest);
       e.frame_timer.async_wait(
           [this, self = e.shared_from_this()](const boost::system::error_code&) {
+            if (self->detached) return;
             self->frame_timer_armed = false;
             if (!self->deleted) flush_frames(*self);
           });
@@ -508,7 +556,7 @@ struct SceneService::Impl {
       spdlog::error("scene '{}': checkpoints not built: {}", scene.id, err.what());
       return;
     }
-    asio::post(entry->strand, [this, entry] { prefill(entry); });
+    on_strand(entry, [this, entry] { prefill(entry); });
   }
 
   // ---- the clock ----
@@ -592,6 +640,7 @@ struct SceneService::Impl {
     entry->tick_timer.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
         std::chrono::duration<double>(1.0 / config.tick_hz)));
     entry->tick_timer.async_wait([this, entry](const boost::system::error_code& ec) {
+      if (entry->detached) return;
       if (ec || entry->deleted) {
         entry->ticking = false;
         return;
@@ -668,7 +717,7 @@ struct SceneService::Impl {
     }
     s.pending = true;  // the current frame right away
     e.scene->subscriptions.push_back(s);
-    asio::post(e.strand, [this, self = e.shared_from_this()] { flush_frames(*self); });
+    on_strand(e.shared_from_this(), [this, &e] { flush_frames(e); });
     return json{{"subscription", s.id}, {"scene", e.scene->id}, {"max_hz", hz}};
   }
 
@@ -790,7 +839,7 @@ struct SceneService::Impl {
   void settle_later(const std::shared_ptr<SceneEntry>& entry, int pass = 0) {
     if (!cut_short(entry->scene->report) || pass >= config.max_settle_passes) return;
     const std::uint64_t rev = entry->scene->state.rev;
-    asio::post(entry->strand, [this, entry, rev, pass] { settle(entry, rev, pass); });
+    on_strand(entry, [this, entry, rev, pass] { settle(entry, rev, pass); });
   }
 
   void settle(const std::shared_ptr<SceneEntry>& entry, std::uint64_t rev, int pass) {
@@ -866,7 +915,12 @@ SceneService::SceneService(SceneServiceConfig config)
 }
 
 SceneService::~SceneService() {
-  flush();
+  Impl& impl = *impl_;
+  impl.on_every_strand([&impl](SceneEntry& e) {
+    Impl::journal_now(*impl.writer, e);
+    Impl::detach(e);
+  });
+  impl.writer->drain();
   if (impl_->pool) {
     impl_->pool->stop();
     impl_->pool->join();
@@ -874,25 +928,8 @@ SceneService::~SceneService() {
 }
 
 void SceneService::flush() {
-  std::vector<std::shared_ptr<SceneEntry>> entries;
-  {
-    std::shared_lock lock(impl_->mutex);
-    for (const auto& [id, e] : impl_->scenes) entries.push_back(e);
-  }
   Impl& impl = *impl_;
-  for (const auto& e : entries) {
-    if (!impl.running()) {  // nothing else can touch the scene now
-      Impl::journal_now(*impl.writer, *e);
-      continue;
-    }
-    std::promise<void> done;
-    auto future = done.get_future();
-    asio::post(e->strand, [&impl, &e, &done] {
-      Impl::journal_now(*impl.writer, *e);
-      done.set_value();
-    });
-    future.wait();
-  }
+  impl.on_every_strand([&impl](SceneEntry& e) { Impl::journal_now(*impl.writer, e); });
   impl.writer->drain();
 }
 
@@ -956,7 +993,7 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
     return;
   }
   if (req.method == "scene.delete") {
-    asio::post(entry->strand, [&impl, entry, peer, req = std::move(req)] {
+    Impl::on_strand(entry, [&impl, entry, peer, req = std::move(req)] {
       impl.answer(peer, req, [&] {
         io::expect_object(req.params, "", {"scene"});
         if (entry->deleted) throw unknown_scene(entry->scene->id);
@@ -984,11 +1021,11 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
       post = !entry->drain_posted;
       entry->drain_posted = true;
     }
-    if (post) asio::post(entry->strand, [&impl, entry] { impl.drain_moves(entry); });
+    if (post) Impl::on_strand(entry, [&impl, entry] { impl.drain_moves(entry); });
     return;
   }
-  asio::post(entry->strand,
-             [&impl, entry, peer, req = std::move(req)] { impl.run(entry, peer, req); });
+  Impl::on_strand(entry,
+                  [&impl, entry, peer, req = std::move(req)] { impl.run(entry, peer, req); });
 }
 
 net::Json SceneService::hello() const {

@@ -28,7 +28,9 @@ struct SceneServiceConfig {
   int threads = 2;
   /// With threads 0: the context to run on. Its owner keeps it alive as long as the service,
   /// and has it running or stopped when the service is destroyed (which journals what is left:
-  /// on a running context through the strands, on a stopped one by itself).
+  /// on a running context through the strands, on a stopped one by itself; destroyed from a
+  /// thread that is not the context's, with no request still arriving). The service's handlers
+  /// that run after that (queued requests, timers) do nothing.
   boost::asio::io_context* io_context = nullptr;
   std::size_t max_scenes = 1000;  ///< scene.create beyond this: limit_exceeded
   double max_frame_hz = 120.0;    ///< cap on a subscription's max_hz

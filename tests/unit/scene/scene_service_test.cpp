@@ -562,6 +562,59 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
   EXPECT_LT(dist(constraints[0]["target"]["position"], goal), 1e-12) << constraints.dump();
 }
 
+// A shared context may keep running after the service is destroyed: what the service left
+// queued on it (moves, continuation solves, a playing clock's ticks, a rate-limited frame) runs
+// into a detached scene and touches nothing of the service (ASan's run of this suite would
+// report a use after free). The moves it acknowledged are on disk.
+TEST_F(SceneServiceTest, HandlersLeftOnASharedContextOutliveTheServiceHarmlessly) {
+  service.reset();
+  boost::asio::io_context context;
+  auto guard = boost::asio::make_work_guard(context);
+  std::thread runner([&] { context.run(); });
+  SceneServiceConfig config;
+  config.data_dir = dir;
+  config.threads = 0;
+  config.io_context = &context;
+  config.solve_iterations = 5;  // every solve is cut short and continued
+  config.max_settle_passes = 1000;
+  auto shared = std::make_unique<SceneService>(config);
+  json goal;
+  {
+    Client c(*shared, 1);
+    // A second scene plays a long action, with a subscription its max_hz holds back.
+    const std::string played = c.result("scene.create", {{"name", "played"}})["scene"];
+    const json hand = c.site("right_palm");
+    c.result("action.create", {{"scene", played},
+                               {"kind", "reach"},
+                               {"site", "left_palm"},
+                               {"start", 0.0},
+                               {"end", 30.0},
+                               {"target", {{"position", offset(hand, -0.3, 0.2, 0.2)}}}});
+    c.result("frames.subscribe", {{"scene", played}, {"max_hz", 0.5}, {"fields", {"q"}}});
+    c.result("clock.play", {{"scene", played}, {"from", 0.0}});
+    // The default scene is dragged, each solve continued.
+    const std::uint64_t constraint = c.add_goal("right_palm", hand);
+    for (int i = 1; i <= 200; ++i) {
+      goal = offset(hand, 0.0, 0.001 * i, 0.001 * i);
+      c.move_goal(constraint, goal);
+    }
+    c.call("goal.move", {{"scene", "default"}, {"constraint", constraint}, {"position", goal}});
+    for (int i = 0; i < 50; ++i) c.move_goal(constraint, offset(goal, 0.0, 0.3, 0.0));
+    shared.reset();  // from this thread while the runner goes on
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  guard.reset();
+  context.stop();
+  runner.join();
+
+  service = make_service(dir);
+  Client c(*service, 2);
+  const json constraints = c.result("constraint.list", {{"scene", "default"}})["constraints"];
+  ASSERT_EQ(constraints.size(), 1u);
+  // The acknowledged move is on disk, or a later one that the journal caught.
+  EXPECT_GE(constraints[0]["target"]["position"][1].get<double>(), goal[1].get<double>() - 1e-12);
+}
+
 TEST_F(SceneServiceTest, NoThreadsOfItsOwnAndNoContextIsRefused) {
   SceneServiceConfig config;
   config.data_dir = dir;
