@@ -178,12 +178,13 @@ void BM_ServiceGoalMove(benchmark::State& state) {
     return;
   }
   const std::filesystem::path dir = dir_template;
-  boost::asio::io_context context;
+  net::ContextPool contexts(1);
+  boost::asio::io_context& context = contexts.at(0);
   {
     SceneServiceConfig config;
     config.data_dir = dir;
     config.threads = 0;
-    config.io_context = &context;
+    config.contexts = &contexts;
     config.max_frame_hz = 1e9;  // every move's frame is sent, none waits for a rate
     SceneService service(config);
     auto peer = std::make_shared<CountingPeer>();

@@ -231,6 +231,9 @@ class Run {
   Run(const LoadConfig& config, std::ostream& log)
       : config_(config), log_(log), endpoint_(parse_ws_url(config.url)) {
     endpoint_.token = config.token;
+    for (int i = 0; i < std::max(1, config.threads); ++i) {
+      contexts_.push_back(std::make_unique<asio::io_context>(1));  // hint: one thread runs it
+    }
   }
 
   Json run() {
@@ -248,29 +251,35 @@ class Run {
  private:
   // ---- threads ----
 
+  // An io_context per thread (as the server has): a connection and its scene's strand live on
+  // one, so a reply read, the next move and its write run on one thread without waking another
+  // (one context shared by the threads woke the other thread for nearly every hand-off, which
+  // cost CPU on the cores the server shares and added to the measured round trips).
+  asio::io_context& next_context() { return *contexts_[next_context_++ % contexts_.size()]; }
+
   void start_threads() {
-    work_.emplace(asio::make_work_guard(ioc_));
-    for (int i = 0; i < config_.threads; ++i) {
-      threads_.emplace_back([this] {
+    for (auto& c : contexts_) work_.push_back(asio::make_work_guard(*c));
+    for (auto& c : contexts_) {
+      threads_.emplace_back([this, &ioc = *c] {
         if (!config_.busy_poll) {
-          ioc_.run();
+          ioc.run();
           return;
         }
-        while (!ioc_.stopped()) ioc_.poll();
+        while (!ioc.stopped()) ioc.poll();
       });
     }
   }
 
   void stop_threads() {
-    if (!work_) return;
+    if (work_.empty()) return;
     for (auto& d : draggers_) {
       asio::post(d->scene->strand, [t = d->timer.get()] { t->cancel(); });
     }
     close_all();
-    work_.reset();
+    work_.clear();
     // Let the closing handshakes finish briefly, then stop whatever is left.
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    ioc_.stop();
+    for (auto& c : contexts_) c->stop();
     for (auto& t : threads_) t.join();
     threads_.clear();
   }
@@ -377,7 +386,7 @@ class Run {
   }
 
   void open_control() {
-    control_ = open(asio::make_strand(ioc_),
+    control_ = open(asio::make_strand(next_context()),
                     WsConnection::Handlers{nullptr, [this](const std::string& why) {
                                              stats_.error("connection", "control: " + why);
                                            }});
@@ -431,7 +440,7 @@ class Run {
       ids = create_scenes(config_.scenes, "load-");
     }
     for (const auto& id : ids) {
-      scenes_.push_back(std::make_unique<SceneRun>(asio::make_strand(ioc_)));
+      scenes_.push_back(std::make_unique<SceneRun>(asio::make_strand(next_context())));
       scenes_.back()->id = id;
     }
     for (int i = 0; i < config_.connections; ++i) {
@@ -570,7 +579,7 @@ class Run {
       for (std::size_t i = first; i < last; ++i) {
         Subscriber& s = *subscribers_[i];
         s.conn = std::make_shared<WsConnection>(
-            asio::make_strand(ioc_), endpoint_,
+            asio::make_strand(next_context()), endpoint_,
             WsConnection::Handlers{[this, &s](std::string_view text, Clock::time_point t) {
                                      on_subscriber_message(s, text, t);
                                    },
@@ -981,8 +990,9 @@ class Run {
   const LoadConfig& config_;
   std::ostream& log_;
   Endpoint endpoint_;
-  asio::io_context ioc_;
-  std::optional<asio::executor_work_guard<asio::io_context::executor_type>> work_;
+  std::vector<std::unique_ptr<asio::io_context>> contexts_;  ///< one per thread
+  std::size_t next_context_ = 0;                             ///< set-up thread only
+  std::vector<asio::executor_work_guard<asio::io_context::executor_type>> work_;
   std::vector<std::thread> threads_;
   Stats stats_;
   Window window_;

@@ -519,7 +519,8 @@ TEST_F(SceneServiceTest, ScenesAreCreatedWithTheirOwnFigureAndDeleted) {
 // before each frame), so a restart finds the drag's last goal.
 TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatContextStops) {
   service.reset();
-  boost::asio::io_context context;
+  net::ContextPool contexts(1);
+  boost::asio::io_context& context = contexts.at(0);
   auto guard = boost::asio::make_work_guard(context);
   std::thread runner([&] { context.run(); });
   std::mutex mutex;
@@ -527,7 +528,7 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
   SceneServiceConfig config;
   config.data_dir = dir;
   config.threads = 0;
-  config.io_context = &context;
+  config.contexts = &contexts;
   config.on_solve = [&](double) {
     std::lock_guard lock(mutex);
     solved_on.insert(std::this_thread::get_id());
@@ -568,13 +569,14 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
 // report a use after free). The moves it acknowledged are on disk.
 TEST_F(SceneServiceTest, HandlersLeftOnASharedContextOutliveTheServiceHarmlessly) {
   service.reset();
-  boost::asio::io_context context;
+  net::ContextPool contexts(1);
+  boost::asio::io_context& context = contexts.at(0);
   auto guard = boost::asio::make_work_guard(context);
   std::thread runner([&] { context.run(); });
   SceneServiceConfig config;
   config.data_dir = dir;
   config.threads = 0;
-  config.io_context = &context;
+  config.contexts = &contexts;
   config.solve_iterations = 5;  // every solve is cut short and continued
   config.max_settle_passes = 1000;
   auto shared = std::make_unique<SceneService>(config);
