@@ -178,13 +178,12 @@ void BM_ServiceGoalMove(benchmark::State& state) {
     return;
   }
   const std::filesystem::path dir = dir_template;
-  net::ContextPool contexts(1);
-  boost::asio::io_context& context = contexts.at(0);
+  boost::asio::io_context context;
   {
     SceneServiceConfig config;
     config.data_dir = dir;
     config.threads = 0;
-    config.contexts = &contexts;
+    config.io_context = &context;
     config.max_frame_hz = 1e9;  // every move's frame is sent, none waits for a rate
     SceneService service(config);
     auto peer = std::make_shared<CountingPeer>();

@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <boost/asio/io_context.hpp>
 
 #include "common/check.hpp"
 #include "net/metrics.hpp"
@@ -121,18 +122,17 @@ int main(int argc, char** argv) {
     scenes.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
     scenes.on_move = [&metrics](double s) { metrics.move_seconds.observe(s); };
     scenes.on_error = [&metrics](int code) { metrics.count_error(code); };
-    // The network threads run on `contexts`, one each; with no solver threads of their own, so
-    // do the scenes.
-    stance::net::ContextPool contexts(net.threads);
-    if (solver_threads == 0) scenes.contexts = &contexts;
+    // The network threads run on `context`; with no solver threads of their own, so do the scenes.
+    boost::asio::io_context context;
+    if (solver_threads == 0) scenes.io_context = &context;
     stance::SceneService service(scenes);
-    // However this scope ends, the contexts are stopped (by then no thread runs them) before the
+    // However this scope ends, the context is stopped (by then no thread runs it) before the
     // service goes, which then journals what is left itself instead of waiting for a thread.
-    struct StopContexts {
-      stance::net::ContextPool& contexts;
-      ~StopContexts() { contexts.stop(); }
-    } stop_contexts{contexts};
-    stance::net::Server server(net, service, metrics, contexts);
+    struct StopContext {
+      boost::asio::io_context& context;
+      ~StopContext() { context.stop(); }
+    } stop_context{context};
+    stance::net::Server server(net, service, metrics, context);
     server.start();
     spdlog::info(
         "stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "

@@ -1,13 +1,12 @@
 # The network transport: HTTP + WebSocket (Beast), JSON-RPC envelopes, limits, metrics.
 #
-# stance_net_api is what a Service (server/scene) needs: service.hpp, rpc.hpp, metrics.hpp and
-# context_pool.hpp (Asio), without Beast. stance_net is the server itself; the program links it with its Service.
+# stance_net_api is what a Service (server/scene) needs: service.hpp, rpc.hpp and metrics.hpp,
+# without Beast. stance_net is the server itself; the program links it with its Service.
 add_library(stance_net_api
   rpc.cpp
-  metrics.cpp
-  context_pool.cpp)
+  metrics.cpp)
 target_link_libraries(stance_net_api PUBLIC stance_common nlohmann_json::nlohmann_json
-                      PRIVATE fmt::fmt Boost::headers Threads::Threads)
+                      PRIVATE fmt::fmt)
 
 add_library(stance_net
   envelope.cpp

@@ -18,10 +18,10 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 using tcp = asio::ip::tcp;
 
-Listener::Listener(ContextPool& contexts, const tcp::endpoint& endpoint,
+Listener::Listener(asio::io_context& ioc, const tcp::endpoint& endpoint,
                    std::shared_ptr<ServerState> state)
-    : contexts_(contexts),
-      acceptor_(asio::make_strand(contexts.at(0))),
+    : ioc_(ioc),
+      acceptor_(asio::make_strand(ioc)),
       retry_timer_(acceptor_.get_executor()),
       state_(std::move(state)) {
   const auto fail = [&](const char* what, beast::error_code ec) {
@@ -56,8 +56,8 @@ void Listener::stop() {
 
 void Listener::do_accept() {
   if (stopped_) return;
-  // Each connection gets its own strand, on the contexts in turn.
-  acceptor_.async_accept(asio::make_strand(contexts_.next()),
+  // Each connection gets its own strand.
+  acceptor_.async_accept(asio::make_strand(ioc_),
                          beast::bind_front_handler(&Listener::on_accept, shared_from_this()));
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-/// Accepts TCP connections and starts an HttpSession on each, on its own strand of the pool's
-/// contexts in turn (internal to server/net).
+/// Accepts TCP connections and starts an HttpSession on each, on its own strand (internal to
+/// server/net).
 
 #include <cstdint>
 #include <memory>
@@ -10,7 +10,6 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/error.hpp>
 
-#include "net/context_pool.hpp"
 #include "net/server_state.hpp"
 
 namespace stance::net {
@@ -19,7 +18,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
  public:
   /// Opens, binds and listens on `endpoint`; throws std::runtime_error "cannot listen on
   /// <address>:<port>: <reason>" (e.g. the port is taken).
-  Listener(ContextPool& contexts, const boost::asio::ip::tcp::endpoint& endpoint,
+  Listener(boost::asio::io_context& ioc, const boost::asio::ip::tcp::endpoint& endpoint,
            std::shared_ptr<ServerState> state);
 
   /// The port actually bound (the chosen one when 0 was asked for).
@@ -33,7 +32,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
   void do_accept();
   void on_accept(boost::beast::error_code ec, boost::asio::ip::tcp::socket socket);
 
-  ContextPool& contexts_;
+  boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer retry_timer_;  ///< backs off after an accept error (e.g. EMFILE)
   std::shared_ptr<ServerState> state_;

@@ -6,13 +6,10 @@
 #include <csignal>
 #include <mutex>
 #include <optional>
-#include <stdexcept>
-#include <string>
 #include <thread>
 #include <vector>
 
 #include <spdlog/spdlog.h>
-#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/post.hpp>
@@ -52,16 +49,10 @@ void run_context(asio::io_context& ioc, std::chrono::microseconds busy_poll) {
 
 class Server::Impl {
  public:
-  Impl(ServerConfig config, Service& service, Metrics& metrics, ContextPool* shared)
+  Impl(ServerConfig config, Service& service, Metrics& metrics, asio::io_context* shared)
       : state_(std::make_shared<ServerState>(std::move(config), service, metrics)) {
-    const int threads = state_->config().threads;
-    if (shared != nullptr && shared->size() != threads) {
-      throw std::invalid_argument("Server: " + std::to_string(threads) +
-                                  " thread(s) need as many shared contexts, not " +
-                                  std::to_string(shared->size()));
-    }
-    if (shared == nullptr) own_.emplace(threads);
-    contexts_ = shared != nullptr ? shared : &*own_;
+    if (shared == nullptr) own_.emplace();
+    ioc_ = shared != nullptr ? shared : &*own_;
   }
 
   ~Impl() { stop(); }
@@ -74,10 +65,10 @@ class Server::Impl {
     // Bind first, so that a taken port is an exception here, before any thread exists.
     const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(config.bind_address),
                                            config.port);
-    listener_ = std::make_shared<Listener>(*contexts_, endpoint, state_);
+    listener_ = std::make_shared<Listener>(*ioc_, endpoint, state_);
     listener_->run();
     if (config.stop_on_signals) {
-      signals_.emplace(contexts_->at(0), SIGINT, SIGTERM);
+      signals_.emplace(*ioc_, SIGINT, SIGTERM);
       signals_->async_wait([this](boost::system::error_code ec, int signal) {
         if (ec) return;
         spdlog::info("signal {}: stopping", signal);
@@ -85,16 +76,11 @@ class Server::Impl {
       });
     }
     started_ = true;
-    // A context with nothing to do yet (no connection of its own so far) would return from
-    // run() at once: each is kept running until stop().
-    for (int i = 0; i < contexts_->size(); ++i) {
-      work_.push_back(asio::make_work_guard(contexts_->at(i)));
-    }
     threads_.reserve(static_cast<std::size_t>(config.threads));
     for (int i = 0; i < config.threads; ++i) {
-      threads_.emplace_back([this, i, busy_poll = config.busy_poll] {
+      threads_.emplace_back([this, busy_poll = config.busy_poll] {
         try {
-          run_context(contexts_->at(i), busy_poll);
+          run_context(*ioc_, busy_poll);
         } catch (const std::exception& e) {
           spdlog::critical("server thread ended by an exception: {}", e.what());
         }
@@ -144,7 +130,7 @@ class Server::Impl {
     if (!started) return;
     listener_->stop();
     if (signals_) {
-      asio::post(contexts_->at(0), [this] {
+      asio::post(*ioc_, [this] {
         boost::system::error_code ignored;
         signals_->cancel(ignored);
       });
@@ -168,17 +154,16 @@ class Server::Impl {
         spdlog::warn("stop: {} session(s) did not close in time; abandoning them",
                      state_->live_sessions());
       }
-      contexts_->stop();
+      ioc_->stop();
       for (std::thread& thread : threads_) thread.join();
       threads_.clear();
-      work_.clear();
       // A shared context outlives the server, and the Service may be gone when it destroys the
       // handlers that hold the abandoned sessions: tell the Service of them now.
       if (!own_) {
         for (const auto& session : state_->websocket_sessions()) session->abandon();
       }
     }
-    // No Peer call may post into the contexts from now on; then destroy what it still holds
+    // No Peer call may post into the io_context from now on; then destroy what it still holds
     // (abandoned sessions tell the Service of their disconnect as they go).
     state_->retire();
     signals_.reset();
@@ -195,11 +180,10 @@ class Server::Impl {
   }
 
   std::shared_ptr<ServerState> state_;
-  std::optional<ContextPool> own_;   ///< the contexts, unless shared ones were given
-  ContextPool* contexts_ = nullptr;  ///< the ones the connections run on, a thread each
+  std::optional<asio::io_context> own_;  ///< the context, unless a shared one was given
+  asio::io_context* ioc_ = nullptr;      ///< the one the connections run on
   std::shared_ptr<Listener> listener_;
   std::optional<asio::signal_set> signals_;
-  std::vector<asio::executor_work_guard<asio::io_context::executor_type>> work_;
   std::vector<std::thread> threads_;
 
   mutable std::mutex mutex_;  ///< started_, stop_begun_, stop_deadline_, listener_ (pointer)
@@ -216,7 +200,8 @@ Server::Server(ServerConfig config, Service& service, Metrics& metrics) {
   impl_ = std::make_unique<Impl>(std::move(config), service, metrics, nullptr);
 }
 
-Server::Server(ServerConfig config, Service& service, Metrics& metrics, ContextPool& shared) {
+Server::Server(ServerConfig config, Service& service, Metrics& metrics,
+               boost::asio::io_context& shared) {
   validate(config);
   impl_ = std::make_unique<Impl>(std::move(config), service, metrics, &shared);
 }

@@ -14,10 +14,13 @@
 #include <memory>
 #include <string>
 
-#include "net/context_pool.hpp"
 #include "net/metrics.hpp"
 #include "net/server_config.hpp"
 #include "net/service.hpp"
+
+namespace boost::asio {
+class io_context;
+}
 
 namespace stance::net {
 
@@ -26,12 +29,11 @@ class Server {
   /// Checks `config` (validate(): throws FieldError naming the bad field). `service` and
   /// `metrics` must outlive the Server.
   Server(ServerConfig config, Service& service, Metrics& metrics);
-  /// The same on contexts shared with the Service (which then runs its work on the server's
+  /// The same on a context shared with the Service (which then runs its work on the server's
   /// threads: a request is handled where it was read, with no hand-off between threads). The
-  /// server runs a thread on each of the `config.threads` contexts of `shared`
-  /// (std::invalid_argument when it has another number) and stops them when it stops; `shared` must
+  /// server runs `config.threads` threads on `shared` and stops it when it stops; `shared` must
   /// outlive the Server, and is left for its owner to destroy.
-  Server(ServerConfig config, Service& service, Metrics& metrics, ContextPool& shared);
+  Server(ServerConfig config, Service& service, Metrics& metrics, boost::asio::io_context& shared);
   /// Stops (as stop()) if still running.
   ~Server();
   Server(const Server&) = delete;

@@ -3,7 +3,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstring>
-#include <functional>
 #include <future>
 #include <mutex>
 #include <optional>
@@ -60,52 +59,21 @@ std::string scene_param(const json& params) {
 
 }  // namespace
 
-// One scene with its strand and timers; every member is touched only on its strand. The strand
-// (and the timers on it) is made when the scene is first used, on the context the first user's
-// thread runs: a scene created over one connection (stance-load's, or a script's control
-// connection) and dragged over another runs where the drag is read.
+// One scene with its strand and timers; every member is touched only on `strand`.
 struct SceneEntry : std::enable_shared_from_this<SceneEntry> {
-  using Executor = asio::any_io_executor;
-  SceneEntry(std::function<Executor()> choose, std::unique_ptr<Scene> s)
-      : scene(std::move(s)), choose_(std::move(choose)) {}
+  SceneEntry(const asio::any_io_executor& executor, std::unique_ptr<Scene> s)
+      : scene(std::move(s)),
+        strand(asio::make_strand(executor)),
+        frame_timer(strand),
+        journal_timer(strand),
+        tick_timer(strand) {}
   std::unique_ptr<Scene> scene;
-
-  // Any thread; the first call binds the scene to a context.
-  asio::strand<Executor>& strand() { return bound().strand; }
-  // Any thread: whether strand() has been called. Nothing is queued for a scene that is not.
-  bool is_bound() const { return is_bound_.load(std::memory_order_acquire); }
-  // On the strand only.
-  asio::steady_timer& frame_timer() { return bound().frame_timer; }
-  asio::steady_timer& journal_timer() { return bound().journal_timer; }
-  asio::steady_timer& tick_timer() { return bound().tick_timer; }
-
- private:
-  struct Bound {
-    explicit Bound(const Executor& executor)
-        : strand(asio::make_strand(executor)),
-          frame_timer(strand),
-          journal_timer(strand),
-          tick_timer(strand) {}
-    asio::strand<Executor> strand;
-    asio::steady_timer frame_timer;
-    asio::steady_timer journal_timer;
-    asio::steady_timer tick_timer;  ///< drives the clock while it plays
-  };
-  Bound& bound() {
-    std::call_once(bind_once_, [this] {
-      bound_.emplace(choose_());
-      is_bound_.store(true, std::memory_order_release);
-    });
-    return *bound_;
-  }
-  std::function<Executor()> choose_;
-  std::once_flag bind_once_;
-  std::optional<Bound> bound_;
-  std::atomic<bool> is_bound_{false};
-
- public:
+  asio::strand<asio::any_io_executor> strand;
+  asio::steady_timer frame_timer;
   bool frame_timer_armed = false;
+  asio::steady_timer journal_timer;
   bool journal_timer_armed = false;
+  asio::steady_timer tick_timer;  ///< drives the clock while it plays
   bool ticking = false;
   SteadyClock::time_point last_tick{};
   bool deleted = false;
@@ -135,27 +103,25 @@ struct SceneService::Impl {
   explicit Impl(SceneServiceConfig c) : config(std::move(c)) {
     if (config.threads > 0) {
       pool.emplace(static_cast<std::size_t>(config.threads));
-    } else if (config.contexts == nullptr) {
-      throw std::invalid_argument("SceneServiceConfig: threads 0 needs contexts to run on");
+    } else if (config.io_context == nullptr) {
+      throw std::invalid_argument("SceneServiceConfig: threads 0 needs an io_context");
     }
   }
 
-  // Where a scene's strand runs, chosen when it is first used: the service's threads, or the
-  // shared context of the thread using it (its connection's), else the next in turn.
   asio::any_io_executor executor() {
     if (pool) return pool->get_executor();
-    return config.contexts->current_or_next().get_executor();
+    return config.io_context->get_executor();
   }
-  // Whether queued work can still run: false once the shared contexts have been stopped (the
+  // Whether queued work can still run: false once a shared context has been stopped (the
   // server's shutdown), when only the stopping thread is left.
-  bool running() const { return pool || !config.contexts->stopped(); }
+  bool running() const { return pool || !config.io_context->stopped(); }
 
   // Runs `fn` on the entry's strand, unless the service is gone by then. Every handler the
   // service queues goes through here or checks `detached` first: on a shared context it may
   // run after the service's destructor.
   template <typename Fn>
   static void on_strand(const std::shared_ptr<SceneEntry>& entry, Fn fn) {
-    asio::post(entry->strand(), [entry, fn = std::move(fn)]() mutable {
+    asio::post(entry->strand, [entry, fn = std::move(fn)]() mutable {
       if (!entry->detached) fn();
     });
   }
@@ -171,13 +137,13 @@ struct SceneService::Impl {
       for (const auto& [id, e] : scenes) entries.push_back(e);
     }
     for (const auto& e : entries) {
-      if (!running() || !e->is_bound()) {  // nothing can be queued for a scene never used
+      if (!running()) {
         fn(*e);
         continue;
       }
       std::promise<void> done;
       auto future = done.get_future();
-      asio::post(e->strand(), [&fn, &e, &done] {
+      asio::post(e->strand, [&fn, &e, &done] {
         fn(*e);
         done.set_value();
       });
@@ -189,10 +155,9 @@ struct SceneService::Impl {
   // find it detached.
   static void detach(SceneEntry& e) {
     e.detached = true;
-    if (!e.is_bound()) return;
-    e.frame_timer().cancel();
-    e.journal_timer().cancel();
-    e.tick_timer().cancel();
+    e.frame_timer.cancel();
+    e.journal_timer.cancel();
+    e.tick_timer.cancel();
   }
 
   SceneServiceConfig config;
@@ -267,7 +232,7 @@ struct SceneService::Impl {
   }
 
   std::shared_ptr<SceneEntry> add(std::unique_ptr<Scene> scene) {
-    auto entry = std::make_shared<SceneEntry>([this] { return executor(); }, std::move(scene));
+    auto entry = std::make_shared<SceneEntry>(executor(), std::move(scene));
     std::unique_lock lock(mutex);
     scenes[entry->scene->id] = entry;
     return entry;
@@ -368,9 +333,9 @@ struct SceneService::Impl {
   void schedule_journal(SceneEntry& e) {
     if (e.journal_timer_armed) return;
     e.journal_timer_armed = true;
-    e.journal_timer().expires_after(std::chrono::milliseconds(50));
+    e.journal_timer.expires_after(std::chrono::milliseconds(50));
     // The handler keeps the entry alive: a deleted scene's cancelled timer still runs it.
-    e.journal_timer().async_wait(
+    e.journal_timer.async_wait(
         [writer = writer, self = e.shared_from_this()](const boost::system::error_code&) {
           self->journal_timer_armed = false;
           journal_now(*writer, *self);
@@ -491,8 +456,8 @@ struct SceneService::Impl {
     }
     if (earliest != SteadyClock::time_point::max() && !e.frame_timer_armed) {
       e.frame_timer_armed = true;
-      e.frame_timer().expires_at(earliest);
-      e.frame_timer().async_wait(
+      e.frame_timer.expires_at(earliest);
+      e.frame_timer.async_wait(
           [this, self = e.shared_from_this()](const boost::system::error_code&) {
             if (self->detached) return;
             self->frame_timer_armed = false;
@@ -672,9 +637,9 @@ struct SceneService::Impl {
   }
 
   void schedule_tick(const std::shared_ptr<SceneEntry>& entry) {
-    entry->tick_timer().expires_after(std::chrono::duration_cast<SteadyClock::duration>(
+    entry->tick_timer.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
         std::chrono::duration<double>(1.0 / config.tick_hz)));
-    entry->tick_timer().async_wait([this, entry](const boost::system::error_code& ec) {
+    entry->tick_timer.async_wait([this, entry](const boost::system::error_code& ec) {
       if (entry->detached) return;
       if (ec || entry->deleted) {
         entry->ticking = false;
@@ -980,8 +945,7 @@ void SceneService::on_disconnect(const net::PeerPtr& peer) {
   }
   const std::uint64_t id = peer->id();
   for (const auto& e : entries) {
-    if (!e->is_bound()) continue;  // never used: the peer is not among its members
-    asio::post(e->strand(), [e, id] {
+    asio::post(e->strand, [e, id] {
       e->scene->members.erase(id);
       std::erase_if(e->scene->subscriptions, [id](const Subscription& s) {
         auto p = s.peer.lock();
@@ -1041,9 +1005,9 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
         }
         impl.notify_changed(*entry->scene, peer, "scene.delete");
         entry->scene->subscriptions.clear();
-        entry->frame_timer().cancel();
-        entry->journal_timer().cancel();
-        entry->tick_timer().cancel();
+        entry->frame_timer.cancel();
+        entry->journal_timer.cancel();
+        entry->tick_timer.cancel();
         return json{{"deleted", entry->scene->id}};
       });
     });

@@ -2,7 +2,7 @@
 /// SceneService: the protocol's methods over many scenes. Scenes live in a registry; every
 /// request naming a scene runs on that scene's strand (edits and solves of one scene are
 /// serialised, different scenes solve in parallel: on the service's own threads, or on the
-/// threads of the contexts it is given, the network server's). `goal.move`s
+/// threads of a context it is given, such as the network server's). `goal.move`s
 /// that arrive while a solve runs are coalesced: the next solve takes the latest goal of each
 /// constraint, once. Every accepted edit is journaled — synced before its response — and the
 /// scenes are restored from the data directory on start. After each solve the scene's frame is
@@ -12,25 +12,26 @@
 #include <functional>
 #include <memory>
 
-#include "net/context_pool.hpp"
 #include "net/service.hpp"
+
+namespace boost::asio {
+class io_context;
+}
 
 namespace stance {
 
 struct SceneServiceConfig {
   std::filesystem::path data_dir = "stance-data";  ///< scenes/<id>/{snapshot.json,journal.jsonl}
   /// Solver threads of the service's own (the strands run on these), or 0: the strands run on
-  /// `contexts`, whose threads — the network server's, sharing them — then read a request,
+  /// `io_context`, whose threads — the network server's, sharing it — then read a request,
   /// solve it and write its frame without handing it from thread to thread.
   int threads = 2;
-  /// With threads 0: the contexts to run on. A scene's strand is on the context of the thread
-  /// that first uses it (a request over a connection: that connection's), or on the next context
-  /// in turn (a first use from a thread of none of them). Their owner keeps
-  /// them alive as long as the service, and has them running or stopped when the service is
-  /// destroyed (which journals what is left: on running contexts through the strands, on
-  /// stopped ones by itself; destroyed from a thread that is not theirs, with no request still
-  /// arriving). The service's handlers that run after that (queued requests, timers) do nothing.
-  net::ContextPool* contexts = nullptr;
+  /// With threads 0: the context to run on. Its owner keeps it alive as long as the service,
+  /// and has it running or stopped when the service is destroyed (which journals what is left:
+  /// on a running context through the strands, on a stopped one by itself; destroyed from a
+  /// thread that is not the context's, with no request still arriving). The service's handlers
+  /// that run after that (queued requests, timers) do nothing.
+  boost::asio::io_context* io_context = nullptr;
   std::size_t max_scenes = 1000;  ///< scene.create beyond this: limit_exceeded
   double max_frame_hz = 120.0;    ///< cap on a subscription's max_hz
   double tick_hz = 60.0;  ///< how often a playing scene advances its clock and sends a frame
@@ -55,7 +56,7 @@ class SceneService final : public net::Service {
   /// Restores every scene under config.data_dir (creating the directory when missing) and
   /// creates the scene "default" with the default figure when there is none. Throws
   /// StorageError when the directory cannot be used, std::invalid_argument for threads 0
-  /// without contexts.
+  /// without an io_context.
   explicit SceneService(SceneServiceConfig config);
   ~SceneService() override;
   SceneService(const SceneService&) = delete;
@@ -67,9 +68,9 @@ class SceneService final : public net::Service {
   net::Json hello() const override;
   std::size_t scene_count() const override;
 
-  /// Journals whatever goal moves are not yet on disk and waits for queued work (shutdown). On
-  /// shared contexts that have been stopped it journals them itself: call it only then from the
-  /// thread that stopped them.
+  /// Journals whatever goal moves are not yet on disk and waits for queued work (shutdown). On a
+  /// shared context that has been stopped it journals them itself: call it only then from the
+  /// thread that stopped it.
   void flush();
 
  private:

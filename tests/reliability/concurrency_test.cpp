@@ -157,11 +157,11 @@ TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
   const fs::path dir = test::temp_dir(shared ? "concurrency-shared" : "concurrency");
   {
     net::Metrics metrics;
-    net::ContextPool contexts(2);
+    boost::asio::io_context context;
     SceneServiceConfig sc;
     sc.data_dir = dir;
     sc.threads = shared ? 0 : 2;
-    sc.contexts = shared ? &contexts : nullptr;
+    sc.io_context = shared ? &context : nullptr;
     sc.on_solve = [&metrics](double s) { metrics.solve_seconds.observe(s); };
     sc.on_move = [&metrics](double s) { metrics.move_seconds.observe(s); };
     sc.on_error = [&metrics](int code) { metrics.count_error(code); };
@@ -172,7 +172,7 @@ TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
     nc.rate_limit_per_second = 0;
     std::optional<net::Server> storage;
     if (shared) {
-      storage.emplace(nc, service, metrics, contexts);
+      storage.emplace(nc, service, metrics, context);
     } else {
       storage.emplace(nc, service, metrics);
     }

@@ -656,20 +656,19 @@ TEST_F(ServerTest, StopClosesClientsWith1001) {
   h.reset();          // checks every on_connect had exactly one on_disconnect
 }
 
-// On contexts shared with the Service (stance-server's default), the server runs its threads
-// on them and stops them, but leaves them to their owner; a client that never answers the
+// On a context shared with the Service (stance-server's default), the server runs its threads
+// on it and stops them, but leaves the context to its owner; a client that never answers the
 // closing handshake is abandoned at the shutdown timeout and the Service still hears of it once,
-// before stop() returns (later, when the owner destroys the contexts, the Service may be gone).
-TEST_F(ServerTest, OnSharedContextsStopLeavesThemAndEveryPeerIsToldOnce) {
+// before stop() returns (later, when the owner destroys the context, the Service may be gone).
+TEST_F(ServerTest, OnASharedContextStopLeavesTheContextAndEveryPeerIsToldOnce) {
   Metrics metrics;
   FakeService service(metrics);
-  ContextPool contexts(2);
+  boost::asio::io_context context;
   ServerConfig config;
   config.bind_address = "127.0.0.1";
   config.port = 0;
-  config.threads = 2;
   config.shutdown_timeout = 300ms;
-  Server server(config, service, metrics, contexts);
+  Server server(config, service, metrics, context);
   server.start();
   const std::string url = "ws://127.0.0.1:" + std::to_string(server.port()) + "/ws";
   WsClient answering, silent;
@@ -685,10 +684,9 @@ TEST_F(ServerTest, OnSharedContextsStopLeavesThemAndEveryPeerIsToldOnce) {
   EXPECT_EQ(answering.close_code(), 1001);
   stopper.join();
   service.expect_balanced();
-  // The contexts are stopped, not destroyed: their owner can still run work on them.
-  EXPECT_TRUE(contexts.stopped());
+  // The context is stopped, not destroyed: its owner can still run work on it.
+  EXPECT_TRUE(context.stopped());
   bool ran = false;
-  boost::asio::io_context& context = contexts.at(1);
   context.restart();
   boost::asio::post(context, [&] { ran = true; });
   context.poll();

@@ -519,8 +519,7 @@ TEST_F(SceneServiceTest, ScenesAreCreatedWithTheirOwnFigureAndDeleted) {
 // before each frame), so a restart finds the drag's last goal.
 TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatContextStops) {
   service.reset();
-  net::ContextPool contexts(1);
-  boost::asio::io_context& context = contexts.at(0);
+  boost::asio::io_context context;
   auto guard = boost::asio::make_work_guard(context);
   std::thread runner([&] { context.run(); });
   std::mutex mutex;
@@ -528,7 +527,7 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
   SceneServiceConfig config;
   config.data_dir = dir;
   config.threads = 0;
-  config.contexts = &contexts;
+  config.io_context = &context;
   config.on_solve = [&](double) {
     std::lock_guard lock(mutex);
     solved_on.insert(std::this_thread::get_id());
@@ -569,14 +568,13 @@ TEST_F(SceneServiceTest, OnAContextItDoesNotOwnItRunsThereAndJournalsWhenThatCon
 // report a use after free). The moves it acknowledged are on disk.
 TEST_F(SceneServiceTest, HandlersLeftOnASharedContextOutliveTheServiceHarmlessly) {
   service.reset();
-  net::ContextPool contexts(1);
-  boost::asio::io_context& context = contexts.at(0);
+  boost::asio::io_context context;
   auto guard = boost::asio::make_work_guard(context);
   std::thread runner([&] { context.run(); });
   SceneServiceConfig config;
   config.data_dir = dir;
   config.threads = 0;
-  config.contexts = &contexts;
+  config.io_context = &context;
   config.solve_iterations = 5;  // every solve is cut short and continued
   config.max_settle_passes = 1000;
   auto shared = std::make_unique<SceneService>(config);
