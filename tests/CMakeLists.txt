@@ -59,6 +59,12 @@ set_tests_properties(load.reports_an_unreachable_server PROPERTIES
 add_test(NAME load.floor_rejects_a_missing_cpu COMMAND stance-loopback-floor --echo-core 4096)
 set_tests_properties(load.floor_rejects_a_missing_cpu PROPERTIES
   PASS_REGULAR_EXPRESSION "stance-loopback-floor: --echo-core: no CPU 4096 on this machine")
+# The A/B script of the 100-scene scenario refuses builds without its two programs (a real run
+# takes minutes: scripts/ab-scenes100.sh is run by hand).
+add_test(NAME scripts.ab_refuses_a_build_without_its_programs
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/ab-scenes100.sh /nonexistent-a /nonexistent-b 1)
+set_tests_properties(scripts.ab_refuses_a_build_without_its_programs PROPERTIES
+  PASS_REGULAR_EXPRESSION "ab-scenes100: /nonexistent-a has no server/stance-server")
 # The container image builds as the run command does (no Docker engine here: its files are checked).
 add_test(NAME docker.image_builds_as_run_does
          COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/docker/check_image.py ${PROJECT_SOURCE_DIR})
