@@ -186,7 +186,9 @@ TEST_P(ConcurrencyTest, ManyClientsOnSeveralThreadsAtOnce) {
     }
     Tally tally;
     constexpr int kThreads = 6, kClientsEach = 4;
-    constexpr int kOperations = test::kThreadSanitizer ? 60 : 200;
+    // Under a sanitizer each operation costs 10x as much (the shared run took 141 s under ASan with
+    // 200, the longest test of the test command's ASan pass): fewer there, all 200 in Release.
+    constexpr int kOperations = test::kSanitized ? 60 : 200;
     std::vector<std::thread> threads;
     for (int t = 0; t < kThreads; ++t) {
       threads.emplace_back([&, t] {
