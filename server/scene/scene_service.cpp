@@ -8,6 +8,7 @@
 #include <optional>
 #include <shared_mutex>
 #include <stdexcept>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 #include <boost/asio/any_io_executor.hpp>
@@ -126,15 +127,18 @@ struct SceneService::Impl {
     });
   }
 
-  // Runs fn(entry) for every scene on its strand and waits for all of them; on a shared context
-  // that has been stopped, runs it on this thread (nothing else can touch the scenes then). Not
-  // from a thread of the context.
+  // Runs fn(entry) for every scene (and every deleted one still held) on its strand and waits
+  // for all of them; on a shared context that has been stopped, runs it on this thread (nothing
+  // else can touch the scenes then). Not from a thread of the context.
   template <typename Fn>
   void on_every_strand(Fn fn) {
     std::vector<std::shared_ptr<SceneEntry>> entries;
     {
       std::shared_lock lock(mutex);
       for (const auto& [id, e] : scenes) entries.push_back(e);
+      for (const auto& w : deleted_scenes) {
+        if (auto e = w.lock()) entries.push_back(std::move(e));
+      }
     }
     for (const auto& e : entries) {
       if (!running()) {
@@ -167,6 +171,9 @@ struct SceneService::Impl {
   std::shared_ptr<JournalWriter> writer = std::make_shared<JournalWriter>();
   mutable std::shared_mutex mutex;  // guards `scenes`
   std::map<std::string, std::shared_ptr<SceneEntry>> scenes;
+  /// Deleted scenes that handlers still hold (their strands may still run queued requests,
+  /// answered "unknown scene", or cancelled timers): the destructor detaches them too.
+  std::vector<std::weak_ptr<SceneEntry>> deleted_scenes;
   std::atomic<std::uint64_t> next_scene{2};
   std::atomic<std::uint64_t> next_subscription{1};
 
@@ -1002,6 +1009,8 @@ void SceneService::on_request(const net::PeerPtr& peer, net::Request req) {
         {
           std::unique_lock lock(impl.mutex);
           impl.scenes.erase(entry->scene->id);
+          std::erase_if(impl.deleted_scenes, [](const auto& w) { return w.expired(); });
+          impl.deleted_scenes.push_back(entry);
         }
         impl.notify_changed(*entry->scene, peer, "scene.delete");
         entry->scene->subscriptions.clear();
