@@ -288,12 +288,14 @@ void reserve_dominant_leg_for_balance(const Model& model, const BehaviorRig& rig
   }
 }
 
-// Solves under the assembled behaviours and `goals`; the paper's method repeats with the COM
-// recomputed until it stops moving. Fills ws.report's solve and balance_iterations; returns the
-// seconds spent; `behaviour_constraints` is how many of the constraints are the behaviours'.
+// Solves under the assembled behaviours and `goals` within `seconds`; the paper's method repeats
+// with the COM recomputed until it stops moving, its rounds sharing the time (each gets what the
+// ones before left; a loop the time cuts short with the COM still moving ends as a time limit).
+// Fills ws.report's solve and balance_iterations; returns the seconds spent;
+// `behaviour_constraints` is how many of the constraints are the behaviours'.
 double solve_rounds(const Model& model, Data& data, const Behaviors& b,
                     std::span<const Constraint> goals, PostureWorkspace& ws,
-                    std::size_t& behaviour_constraints) {
+                    std::size_t& behaviour_constraints, double seconds) {
   PostureReport& report = ws.report;
   const int rounds =
       b.balance.method == BalanceMethod::kFixedPoint && b.balance.mode != BalanceMode::kOff
@@ -310,11 +312,16 @@ double solve_rounds(const Model& model, Data& data, const Behaviors& b,
       reserve_dominant_leg_for_balance(model, ws.rig, b.dominant, behaviour_constraints, ws);
     }
     const Vec3 com_before = data.p_W_com;
+    ws.options.max_seconds = seconds - spent;
     solve(model, data, ws.constraints, ws.options, ws.solver, report.solve);
     spent += report.solve.seconds;
     ++report.balance_iterations;
     center_of_mass(model, data);
     if (rounds > 1 && (data.p_W_com - com_before).norm() < b.balance.tolerance) break;
+    if (round + 1 < rounds && spent >= seconds) {
+      report.solve.status = SolveStatus::kTimeLimit;
+      break;
+    }
   }
   return spent;
 }
@@ -420,7 +427,8 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
   report.restarted = report.restart_kept = false;
   std::size_t behaviour_constraints = 0;
   const bool started_at_rest = at_rest(model, ws.options.frozen, data.q);
-  const double spent = solve_rounds(model, data, b, goals, ws, behaviour_constraints);
+  const double spent =
+      solve_rounds(model, data, b, goals, ws, behaviour_constraints, options.max_seconds);
   double left = options.max_seconds - spent;
   if (stuck(report.solve, behaviour_constraints) &&
       left > kRestartTimeShare * options.max_seconds) {
@@ -433,9 +441,7 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
       restart_posture(model, ws.options.frozen, attempt, data.q);
       forward_kinematics(model, data);
       center_of_mass(model, data);
-      ws.options.max_seconds = left;
-      left -= solve_rounds(model, data, b, goals, ws, behaviour_constraints);
-      ws.options.max_seconds = options.max_seconds;
+      left -= solve_rounds(model, data, b, goals, ws, behaviour_constraints, left);
       kept = report.solve.energy < kRestartGain * ws.first_report.solve.energy;
       if (!kept) {
         data = ws.first_try;
@@ -445,6 +451,9 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
     report.restarted = true;
     report.restart_kept = kept;
   }
+  ws.options.max_seconds = options.max_seconds;
+  // The time of the whole solve (every round, every restart), which the cap bounds.
+  report.solve.seconds = options.max_seconds - left;
   report.com = data.p_W_com;
   report.balance_error = b.balance.mode == BalanceMode::kOff
                              ? 0.0

@@ -50,7 +50,7 @@ BehaviorRig make_behavior_rig(const Model& model);
 
 /// What a posture solve did.
 struct PostureReport {
-  SolveResult solve;                  ///< the (last) IK solve
+  SolveResult solve;                  ///< the (last) IK solve; `seconds`: the whole solve's
   int balance_iterations = 0;         ///< solves of the balance loop (1 for the exact method)
   bool restarted = false;             ///< the solve was stuck and tried again (rest, then a draw)
   bool restart_kept = false;          ///< and the posture is the restart's
