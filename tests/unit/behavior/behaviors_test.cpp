@@ -11,6 +11,7 @@
 #include "kinematics/forward_kinematics.hpp"
 #include "support/human.hpp"
 #include "support/posture_invariants.hpp"
+#include "support/sanitizers.hpp"
 
 namespace stance {
 namespace {
@@ -24,7 +25,10 @@ class BehaviorsTest : public ::testing::TestWithParam<BalanceMethod> {
     behaviors_.balance.method = GetParam();
     options_.position_tolerance = 1e-4;
     options_.angle_tolerance = 1e-3;
-    options_.max_seconds = 0.2;
+    // The cap bounds the whole solve, the paper's balance loop included (up to 8 solves); under a
+    // sanitizer 200 iterations take about 0.15 s (1.5 ms in Release), so a cap no such build
+    // reaches keeps the time out of what these tests show.
+    options_.max_seconds = test::kSanitized ? 5.0 : 0.2;
     rest_left_ = site(ws_.rig.ball[0]);
     rest_right_ = site(ws_.rig.ball[1]);
   }
