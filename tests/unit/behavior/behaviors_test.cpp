@@ -239,7 +239,9 @@ TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
   reach.name = "reach";
   const PostureReport& r = solve(std::span(&reach, 1));
   EXPECT_NE(r.solve.status, SolveStatus::kConverged);
-  EXPECT_LE(r.solve.seconds, 0.25 * r.balance_iterations);
+  // Within the time cap, the restarts included (one iteration's overshoot allowed: the cap is
+  // checked between iterations).
+  EXPECT_LE(r.solve.seconds, options_.max_seconds + 0.05);
   EXPECT_GT(r.solve.constraints.back().position_error, 1.5);
   EXPECT_LE(r.balance_error, 0.01);
   EXPECT_TRUE(r.support.com_inside);
