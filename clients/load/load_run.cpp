@@ -251,10 +251,11 @@ class Run {
  private:
   // ---- threads ----
 
-  // An io_context per thread (as the server has): a connection and its scene's strand live on
-  // one, so a reply read, the next move and its write run on one thread without waking another
-  // (one context shared by the threads woke the other thread for nearly every hand-off, which
-  // cost CPU on the cores the server shares and added to the measured round trips).
+  // An io_context per thread: a connection and its scene's strand live on one, so a reply read,
+  // the next move and its write run on one thread without waking another (one context shared by
+  // the threads woke the other thread for nearly every hand-off, which cost CPU on the cores the
+  // server shares and added to the measured round trips). The server keeps one shared context:
+  // there, its tail latency was better (README, known limits).
   asio::io_context& next_context() { return *contexts_[next_context_++ % contexts_.size()]; }
 
   void start_threads() {
