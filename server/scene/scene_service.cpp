@@ -132,15 +132,7 @@ struct SceneService::Impl {
   // else can touch the scenes then). Not from a thread of the context.
   template <typename Fn>
   void on_every_strand(Fn fn) {
-    std::vector<std::shared_ptr<SceneEntry>> entries;
-    {
-      std::shared_lock lock(mutex);
-      for (const auto& [id, e] : scenes) entries.push_back(e);
-      for (const auto& w : deleted_scenes) {
-        if (auto e = w.lock()) entries.push_back(std::move(e));
-      }
-    }
-    for (const auto& e : entries) {
+    for (const auto& e : entries(true)) {
       if (!running()) {
         fn(*e);
         continue;
@@ -153,6 +145,19 @@ struct SceneService::Impl {
       });
       future.wait();
     }
+  }
+
+  // The scenes, and with `deleted` the deleted ones that handlers still hold, at this moment.
+  std::vector<std::shared_ptr<SceneEntry>> entries(bool deleted = false) const {
+    std::vector<std::shared_ptr<SceneEntry>> out;
+    std::shared_lock lock(mutex);
+    for (const auto& [id, e] : scenes) out.push_back(e);
+    if (deleted) {
+      for (const auto& w : deleted_scenes) {
+        if (auto e = w.lock()) out.push_back(std::move(e));
+      }
+    }
+    return out;
   }
 
   // The service is going: whatever is still queued for the scene, or armed on its timers, will
@@ -945,13 +950,8 @@ void SceneService::on_connect(const net::PeerPtr& peer) {
 }
 
 void SceneService::on_disconnect(const net::PeerPtr& peer) {
-  std::vector<std::shared_ptr<SceneEntry>> entries;
-  {
-    std::shared_lock lock(impl_->mutex);
-    for (const auto& [id, e] : impl_->scenes) entries.push_back(e);
-  }
   const std::uint64_t id = peer->id();
-  for (const auto& e : entries) {
+  for (const auto& e : impl_->entries()) {
     asio::post(e->strand, [e, id] {
       e->scene->members.erase(id);
       std::erase_if(e->scene->subscriptions, [id](const Subscription& s) {

@@ -615,6 +615,46 @@ TEST_F(SceneServiceTest, HandlersLeftOnASharedContextOutliveTheServiceHarmlessly
   EXPECT_GE(constraints[0]["target"]["position"][1].get<double>(), goal[1].get<double>() - 1e-12);
 }
 
+// A request queued on a scene's strand behind the scene's deletion holds the deleted scene. The
+// service destroyed before the request runs detaches that scene too, so the request, run by the
+// shared context afterwards, does nothing: it would otherwise answer "unknown scene" through the
+// destroyed service. The test runs the context itself, one handler at a time.
+TEST_F(SceneServiceTest, ARequestQueuedBehindADeletionOutlivesTheServiceHarmlessly) {
+  service.reset();
+  boost::asio::io_context context;
+  SceneServiceConfig config;
+  config.data_dir = dir;
+  config.threads = 0;
+  config.io_context = &context;
+  auto shared = std::make_unique<SceneService>(config);
+  // A failed assertion returns early: the context must be stopped before the service goes.
+  const std::unique_ptr<boost::asio::io_context, void (*)(boost::asio::io_context*)> stop(
+      &context, [](boost::asio::io_context* c) { c->stop(); });
+  auto peer = std::make_shared<FakePeer>(1);
+  shared->on_connect(peer);
+  shared->on_request(peer, net::Request{1, false, "scene.create", {{"name", "doomed"}}});
+  context.poll();
+  const json created = peer->response(1, std::chrono::seconds(1));
+  ASSERT_TRUE(created.contains("result")) << created.dump();
+  const std::string id = created["result"]["scene"];
+  // Both go to the scene's strand before it runs: the deletion first, the pose.get behind it.
+  shared->on_request(peer, net::Request{2, false, "scene.delete", {{"scene", id}}});
+  shared->on_request(peer, net::Request{3, false, "pose.get", {{"scene", id}}});
+  context.restart();  // the poll above, out of work, stopped it
+  ASSERT_EQ(context.poll_one(), 1u);  // the strand's first turn: the deletion alone
+  const json deleted = peer->response(2, std::chrono::seconds(1));
+  ASSERT_TRUE(deleted.contains("result")) << deleted.dump();
+  EXPECT_EQ(deleted["result"]["deleted"], id);
+  ASSERT_EQ(peer->pending(), 0u);  // the pose.get is still queued
+  // The server's shutdown: the context stops, the service goes, the context runs what is left.
+  context.stop();
+  shared.reset();
+  context.restart();
+  context.poll();
+  EXPECT_EQ(peer->pending(), 0u) << "a request ran on the destroyed service: "
+                                 << peer->next(std::chrono::milliseconds(0)).dump();
+}
+
 TEST_F(SceneServiceTest, NoThreadsOfItsOwnAndNoContextIsRefused) {
   SceneServiceConfig config;
   config.data_dir = dir;
