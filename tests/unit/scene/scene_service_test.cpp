@@ -640,7 +640,7 @@ TEST_F(SceneServiceTest, ARequestQueuedBehindADeletionOutlivesTheServiceHarmless
   // Both go to the scene's strand before it runs: the deletion first, the pose.get behind it.
   shared->on_request(peer, net::Request{2, false, "scene.delete", {{"scene", id}}});
   shared->on_request(peer, net::Request{3, false, "pose.get", {{"scene", id}}});
-  context.restart();  // the poll above, out of work, stopped it
+  context.restart();                  // the poll above, out of work, stopped it
   ASSERT_EQ(context.poll_one(), 1u);  // the strand's first turn: the deletion alone
   const json deleted = peer->response(2, std::chrono::seconds(1));
   ASSERT_TRUE(deleted.contains("result")) << deleted.dump();
