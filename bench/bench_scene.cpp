@@ -8,6 +8,8 @@
 //    handed to the subscriber: parsing its parameters, the solve, the commit, the frame. The
 //    strands run on an io_context this thread runs (the server's default, solving on the network
 //    threads), so the time is the server's part of a round trip minus the network's.
+//  - Reading a scene: scene.get (the whole scene), constraint.list (the goals and the revision)
+//    and pose.get (the frame), each answered with its reply's text.
 #include <benchmark/benchmark.h>
 
 #include <stdlib.h>
@@ -253,6 +255,48 @@ BENCHMARK(BM_ServiceGoalMove)
     ->Iterations(300)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
+
+// Reading a scene: the default scene with a hand goal, one request answered per iteration (the
+// reply's text included, as the transport gets it). scene.get builds the whole scene (state,
+// frame); constraint.list only the goals and the revision, which is what stance-load's anchor
+// needs; pose.get the frame.
+void BM_ServiceRead(benchmark::State& state) {
+  static const char* const kMethods[] = {"scene.get", "constraint.list", "pose.get"};
+  const std::string method = kMethods[state.range(0)];
+  char dir_template[] = "/tmp/stance-bench-read.XXXXXX";
+  if (mkdtemp(dir_template) == nullptr) {
+    state.SkipWithError("cannot make a data directory under /tmp");
+    return;
+  }
+  const std::filesystem::path dir = dir_template;
+  boost::asio::io_context context;
+  {
+    SceneServiceConfig config;
+    config.data_dir = dir;
+    config.threads = 0;
+    config.io_context = &context;
+    SceneService service(config);
+    auto peer = std::make_shared<CountingPeer>();
+    service.on_connect(peer);
+    call(service, peer, context, "constraint.add",
+         {{"scene", "default"},
+          {"kind", "position"},
+          {"site", "right_palm"},
+          {"target", {{"position", {-0.25, 1.3, 0.45}}}}});
+    std::size_t bytes = 0;
+    for (auto _ : state) {
+      service.on_request(peer, net::Request{7, false, method, {{"scene", "default"}}});
+      drain(context);
+      bytes = peer->last.size();
+    }
+    if (peer->last.find("\"result\"") == std::string::npos) state.SkipWithError(peer->last.c_str());
+    state.SetLabel(method);
+    state.counters["bytes"] = static_cast<double>(bytes);
+    context.stop();
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ServiceRead)->ArgName("method")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace stance::bench

@@ -250,6 +250,22 @@ def frame_section(w, runs):
                 w("paravirtualised VM that includes other guests and the host; it has no performance")
                 w("counters to tell which). A 60 Hz drag pays that on every move.")
         w("")
+    reads = {run.get("label"): run for k, run in runs.items() if k.startswith("BM_ServiceRead/")}
+    if "scene.get" in reads:
+        w("Reading the default scene (with a hand goal) through the SceneService (`BM_ServiceRead`),")
+        w("the reply's text included. `scene.get` builds the whole scene, state and frame;")
+        w("`constraint.list` only the goals and their revision, which is all `stance-load` needs for")
+        w("its anchors (it read them with `scene.get` before); `pose.get` the frame.")
+        w("")
+        w("| method | reply bytes | time (us) | / scene.get |")
+        w("|---|---:|---:|---:|")
+        whole = reads["scene.get"]["real_time"]
+        for method in ("scene.get", "constraint.list", "pose.get"):
+            run = reads.get(method)
+            if run:
+                w(f"| `{method}` | {run['bytes']:.0f} | {run['real_time']:.2f} | "
+                  f"{run['real_time'] / whole:.3f} |")
+        w("")
 
 
 if __name__ == "__main__":

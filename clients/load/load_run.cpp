@@ -731,7 +731,8 @@ class Run {
     probe(s, nullptr);
   }
 
-  // scene.get on the scene's first connection: the exact (rev, last applied move of each editor).
+  // constraint.list on the scene's first connection: the exact (rev, last applied move of each
+  // editor), without the whole scene that scene.get would make the server build.
   void probe(SceneRun& s, std::function<void()> then) {
     s.probing = true;
     s.last_probe = Clock::now();
@@ -739,11 +740,11 @@ class Run {
       std::lock_guard lock(stats_.mutex);
       ++stats_.probes;
     }
-    s.editors.front()->conn->request("scene.get", Json{{"scene", s.id}},
+    s.editors.front()->conn->request("constraint.list", Json{{"scene", s.id}},
                                      [this, &s, then](const Json& r) {
                                        s.probing = false;
                                        if (!r.contains("result")) {
-                                         stats_.error("probe", "scene.get: " + error_text(r));
+                                         stats_.error("probe", "constraint.list: " + error_text(r));
                                        } else {
                                          apply_anchor(s, r["result"]);
                                        }
@@ -781,7 +782,7 @@ class Run {
     record_locked(matches);
   }
 
-  // After the window: scene.get until every move sent shows as applied.
+  // After the window: constraint.list until every move sent shows as applied.
   void final_probe(SceneRun& s) {
     if (s.probing) {  // one is on its way; try again shortly
       retry_final(s);

@@ -42,7 +42,7 @@ struct LoadConfig {
   /// wake-up (of its thread, and of an idle core) is left out of the round trips it measures.
   /// Each client thread then keeps its core busy for the whole run.
   bool busy_poll = false;
-  double probe_interval = 0.05;  ///< s between scene.get anchors of one scene, at least
+  double probe_interval = 0.05;  ///< s between constraint.list anchors of one scene, at least
   double drain = 2.0;            ///< s after the window to wait for the last frames
   int server_pid = 0;            ///< the server's process, for CPU and memory (0: unknown)
   int idle_scenes = 0;  ///< > 0: instead of dragging, measure the server's memory per idle scene

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
                "poll the sockets in a busy loop (each client thread keeps its core busy), so that "
                "the client's own wake-ups are not part of the round trips");
   app.add_option("--probe-interval", c.probe_interval,
-                 "s between scene.get anchors of one scene, at least")
+                 "s between constraint.list anchors of one scene, at least")
       ->capture_default_str();
   app.add_option("--drain", c.drain, "s to wait for the last frames after the window")
       ->capture_default_str();

@@ -88,7 +88,7 @@ json list_constraints(const Scene& scene, const json& params) {
   for (const UserConstraint& c : scene.state.constraints) {
     out.push_back(constraint_to_json(scene.figure->model, c));
   }
-  return json{{"constraints", out}};
+  return json{{"constraints", out}, {"rev", scene.state.rev}};
 }
 
 json get_behaviors(const Scene& scene, const json& params) {

@@ -364,6 +364,25 @@ TEST_F(SceneServiceTest, ARefusedGoalMoveChangesNothingOfItsBatch) {
   EXPECT_EQ(constraints[0]["target"]["position"], good);
 }
 
+// constraint.list names the revision its goals belong to, the one scene.get reports: a client (the
+// load tester's anchor) can read where the goals are at a revision without the whole scene.
+TEST_F(SceneServiceTest, ConstraintListReportsTheRevisionOfItsGoals) {
+  Client c(*service, 1);
+  const json hand = c.site("right_palm");
+  const std::uint64_t id = c.add_goal("right_palm", hand);
+  json list = c.result("constraint.list", {{"scene", "default"}});
+  EXPECT_EQ(list["rev"], c.result("scene.get", {{"scene", "default"}})["rev"]);
+  const std::uint64_t added = list["rev"];
+  const json moved = offset(hand, 0.0, 0.02, 0.02);
+  const json r =
+      c.result("goal.move", {{"scene", "default"}, {"constraint", id}, {"position", moved}});
+  list = c.result("constraint.list", {{"scene", "default"}});
+  EXPECT_EQ(list["rev"], r["rev"]);
+  EXPECT_EQ(list["rev"].get<std::uint64_t>(), added + 1);
+  EXPECT_EQ(list["constraints"][0]["target"]["position"], moved);
+  EXPECT_EQ(list["rev"], c.result("scene.get", {{"scene", "default"}})["rev"]);
+}
+
 TEST_F(SceneServiceTest, UndoAndRedoRestoreEachState) {
   Client c(*service, 1);
   const json s = {{"scene", "default"}};
