@@ -65,6 +65,18 @@ std::string result_text(const Json& id, const Json& result) {
   return wire(Json{{"jsonrpc", "2.0"}, {"id", id}, {"result", result}});
 }
 
+std::string raw_result_text(const Json& id, const RawResult& result) {
+  // The members in name order, as nlohmann::json writes them.
+  std::string text = R"({"id":)";
+  text += wire(id);
+  text += R"(,"jsonrpc":"2.0","result":)";
+  text += result.text;
+  text += '}';
+  return text;
+}
+
+std::string wire_text(const Json& value) { return wire(value); }
+
 std::string error_text(const Json& id, const Error& error) {
   Json body{{"code", error.code}, {"message", error.message}};
   if (!error.data.is_null()) body["data"] = error.data;

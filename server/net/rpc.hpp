@@ -48,8 +48,19 @@ struct Error {
 /// -32602 with data {"field": field}; message "<field>: <problem>".
 Error invalid_params(std::string_view field, std::string_view problem);
 
+/// A result already written as JSON text (one that embeds a frame that frame_text wrote, which a
+/// nlohmann::json tree would have to parse only to serialise it again).
+struct RawResult {
+  std::string text;  ///< valid JSON
+};
+
 /// {"jsonrpc":"2.0","id":id,"result":result}, serialised.
 std::string result_text(const Json& id, const Json& result);
+/// The same with the result given as its text.
+std::string raw_result_text(const Json& id, const RawResult& result);
+/// `value` serialised as the server sends it: compact, a string that is not valid UTF-8 repaired
+/// with U+FFFD.
+std::string wire_text(const Json& value);
 /// {"jsonrpc":"2.0","id":id,"error":{"code","message","data"?}}, serialised.
 std::string error_text(const Json& id, const Error& error);
 /// {"jsonrpc":"2.0","method":method,"params":params}, serialised.

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -111,5 +112,20 @@ class JsonWriter {
   bool first_ = true;       ///< nothing written yet in the innermost object or array
   bool after_key_ = false;  ///< a key was just written: its value follows without a comma
 };
+
+/// Adds the member `key` (a fixed identifier that needs no escaping) with `value`, JSON text, at
+/// the end of `object`, a JSON object's text.
+inline void add_member(std::string& object, std::string_view key, std::string_view value) {
+  if (object.size() < 2 || object.back() != '}') {
+    throw std::invalid_argument("add_member: not a JSON object's text");
+  }
+  object.pop_back();
+  if (object.find_last_not_of(" \t\n\r") != object.find_first_of('{')) object += ',';
+  object += '"';
+  object += key;
+  object += "\":";
+  object += value;
+  object += '}';
+}
 
 }  // namespace stance

@@ -164,8 +164,4 @@ std::string frame_text(const Scene& scene, const FrameFields& fields) {
   return text;
 }
 
-json frame_json(const Scene& scene, const FrameFields& fields) {
-  return json::parse(frame_text(scene, fields));
-}
-
 }  // namespace stance

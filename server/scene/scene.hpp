@@ -97,9 +97,8 @@ const PostureReport& solve_scene(const SceneFigure& figure, const SceneState& st
 
 /// The `frame` notification's params (without `subscription`) for the posture on display, as
 /// JSON text: an object whose members are in name order (as nlohmann::json writes them).
+/// Responses that embed a frame splice this text in (scene_methods.hpp, with_frame).
 std::string frame_text(const Scene& scene, const FrameFields& fields);
-/// The same parsed (for responses that embed a frame).
-nlohmann::json frame_json(const Scene& scene, const FrameFields& fields);
 
 /// Brings what is shown up to date with the clock: while it runs, evaluates the timeline at
 /// clock.t over the interactive posture (re-based when that changed); frozen, shows the

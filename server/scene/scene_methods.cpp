@@ -10,6 +10,7 @@
 #include "kinematics/forward_kinematics.hpp"
 #include "net/rpc.hpp"
 #include "scene/json_io.hpp"
+#include "scene/json_writer.hpp"
 #include "timeline/action_json.hpp"
 #include "timeline/macros.hpp"
 
@@ -50,20 +51,20 @@ json site_pose_json(const Model& model, const Data& data, int site) {
 
 // ---- reads ----
 
-json get_scene(const Scene& scene, const json& params) {
+MethodResult get_scene(const Scene& scene, const json& params) {
   io::expect_object(params, "", {});
   return scene_json(scene);
 }
 
-json describe(const Scene& scene, const json& params) {
+MethodResult describe(const Scene& scene, const json& params) {
   io::expect_object(params, "", {});
   return describe_figure(*scene.figure);
 }
 
-json get_pose(const Scene& scene, const json& params) {
+MethodResult get_pose(const Scene& scene, const json& params) {
   io::expect_object(params, "", {"sites"});
   const Model& model = scene.figure->model;
-  json result = frame_json(scene, FrameFields{});
+  rpc::RawResult result{frame_text(scene, FrameFields{})};
   if (const json* sites = member(params, "sites")) {
     if (!sites->is_array()) throw FieldError("sites", "expected an array of site names");
     if (sites->size() > static_cast<std::size_t>(model.nsites())) {
@@ -77,12 +78,12 @@ json get_pose(const Scene& scene, const json& params) {
       if (!id) throw FieldError(field, "unknown site '" + name + "'");
       out[name] = site_pose_json(model, scene.shown_data(), *id);
     }
-    result["sites"] = std::move(out);
+    add_member(result.text, "sites", rpc::wire_text(out));
   }
   return result;
 }
 
-json list_constraints(const Scene& scene, const json& params) {
+MethodResult list_constraints(const Scene& scene, const json& params) {
   io::expect_object(params, "", {});
   json out = json::array();
   for (const UserConstraint& c : scene.state.constraints) {
@@ -91,7 +92,7 @@ json list_constraints(const Scene& scene, const json& params) {
   return json{{"constraints", out}, {"rev", scene.state.rev}};
 }
 
-json get_behaviors(const Scene& scene, const json& params) {
+MethodResult get_behaviors(const Scene& scene, const json& params) {
   io::expect_object(params, "", {});
   return behaviors_to_json(scene.state.behaviors);
 }
@@ -361,7 +362,7 @@ json delete_action(EditContext& ctx) {
   return out;
 }
 
-json list_actions(const Scene& scene, const json& params) {
+MethodResult list_actions(const Scene& scene, const json& params) {
   io::expect_object(params, "", {});
   json actions = json::array();
   for (const Action& a : scene.state.timeline.actions) actions.push_back(action_to_json(a));
@@ -451,7 +452,7 @@ json turn_macro(EditContext& ctx) {
 
 // ---- export ----
 
-json export_scene(const Scene& scene, const json& params) {
+MethodResult export_scene(const Scene& scene, const json& params) {
   io::expect_object(params, "", {"format", "fps", "from", "to", "units"});
   const json* f = member(params, "format");
   const std::string format = f != nullptr ? io::string(*f, "format") : "bvh";
@@ -593,14 +594,19 @@ json describe_figure(const SceneFigure& figure) {
               {"groups", m.groups}};
 }
 
-json scene_json(const Scene& scene) {
+rpc::RawResult scene_json(const Scene& scene) {
   const Model& model = scene.figure->model;
   json out = state_to_json(model, scene.state);
   out["id"] = scene.id;
-  out["frame"] = frame_json(scene, FrameFields{});
   out["undo"] = scene.undo.size();
   out["redo"] = scene.redo.size();
-  return out;
+  return with_frame(out, scene);
+}
+
+rpc::RawResult with_frame(const json& result, const Scene& scene) {
+  rpc::RawResult raw{rpc::wire_text(result)};
+  add_member(raw.text, "frame", frame_text(scene, FrameFields{}));
+  return raw;
 }
 
 }  // namespace stance

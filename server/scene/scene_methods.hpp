@@ -6,9 +6,11 @@
 /// unknown field; field path in the error) or rpc::Error.
 
 #include <string_view>
+#include <variant>
 
 #include <nlohmann/json.hpp>
 
+#include "net/rpc.hpp"
 #include "scene/scene.hpp"
 
 namespace stance {
@@ -22,10 +24,13 @@ struct EditContext {
   bool solve = true;  ///< set false by handlers that place the posture themselves
 };
 
+/// A method's result: a JSON value, or its text already written (a result that embeds a frame).
+using MethodResult = std::variant<nlohmann::json, rpc::RawResult>;
+
 struct SceneMethod {
   std::string_view name;
   /// Read: answers from the scene (edit == nullptr).
-  nlohmann::json (*read)(const Scene& scene, const nlohmann::json& params) = nullptr;
+  MethodResult (*read)(const Scene& scene, const nlohmann::json& params) = nullptr;
   /// Edit: changes ctx.next / ctx.data, returns the result's method-specific fields.
   nlohmann::json (*edit)(EditContext& ctx) = nullptr;
 };
@@ -40,6 +45,9 @@ std::vector<std::string> scene_method_names();
 nlohmann::json describe_figure(const SceneFigure& figure);
 
 /// scene.get's result: the whole state and the current frame.
-nlohmann::json scene_json(const Scene& scene);
+rpc::RawResult scene_json(const Scene& scene);
+
+/// `result` (an object) with the scene's current frame (default fields) as its `frame` member.
+rpc::RawResult with_frame(const nlohmann::json& result, const Scene& scene);
 
 }  // namespace stance

@@ -266,6 +266,14 @@ struct SceneService::Impl {
   static void reply(const net::PeerPtr& peer, const net::Request& req, const json& result) {
     if (!req.notification) peer->send(rpc::result_text(req.id, result));
   }
+  static void reply(const net::PeerPtr& peer, const net::Request& req, const MethodResult& result) {
+    if (req.notification) return;
+    if (const auto* raw = std::get_if<rpc::RawResult>(&result)) {
+      peer->send(rpc::raw_result_text(req.id, *raw));
+    } else {
+      peer->send(rpc::result_text(req.id, std::get<json>(result)));
+    }
+  }
   void reply_error(const net::PeerPtr& peer, const net::Request& req, const rpc::Error& e) {
     if (config.on_error) config.on_error(e.code);
     if (!req.notification) peer->send(rpc::error_text(req.id, e));
@@ -491,7 +499,7 @@ struct SceneService::Impl {
     remember(scene, peer);
     bool changed = false;
     bool clock_only = false;  // moved the clock, not the state: no journal, no new rev
-    answer(peer, req, [&]() -> json {
+    answer(peer, req, [&]() -> MethodResult {
       const json params = method_params(scene, req.params);
       if (req.method == "scene.undo" || req.method == "scene.redo") {
         io::expect_object(params, "", {});
@@ -516,10 +524,10 @@ struct SceneService::Impl {
         solve_report(scene);
         update_shown(scene);
         changed = true;
-        return json{{"rev", scene.state.rev}, {"frame", frame_json(scene, FrameFields{})}};
+        return with_frame(json{{"rev", scene.state.rev}}, scene);
       }
       if (req.method.rfind("clock.", 0) == 0) {
-        json result = clock_method(entry, req.method, params);
+        rpc::RawResult result = clock_method(entry, req.method, params);
         changed = req.method != "clock.get";
         clock_only = true;
         return result;
@@ -546,8 +554,7 @@ struct SceneService::Impl {
       changed = true;
       update_shown(scene);
       result["rev"] = scene.state.rev;
-      result["frame"] = frame_json(scene, FrameFields{});
-      return result;
+      return with_frame(result, scene);
     });
     if (changed) {
       notify_changed(scene, peer, req.method);
@@ -573,8 +580,8 @@ struct SceneService::Impl {
 
   // ---- the clock ----
 
-  json clock_method(const std::shared_ptr<SceneEntry>& entry, const std::string& method,
-                    const json& params) {
+  rpc::RawResult clock_method(const std::shared_ptr<SceneEntry>& entry, const std::string& method,
+                              const json& params) {
     Scene& scene = *entry->scene;
     Clock c = scene.clock;
     const double duration = timeline_duration(scene.state.timeline);
@@ -636,9 +643,7 @@ struct SceneService::Impl {
     if (before.mode == ClockMode::kRunning && scene.clock.mode == ClockMode::kFrozen) {
       settle_later(entry);  // what the timeline's display held up
     }
-    return json{{"clock", clock_to_json(scene.clock)},
-                {"duration", duration},
-                {"frame", frame_json(scene, FrameFields{})}};
+    return with_frame(json{{"clock", clock_to_json(scene.clock)}, {"duration", duration}}, scene);
   }
 
   void start_ticking(const std::shared_ptr<SceneEntry>& entry) {

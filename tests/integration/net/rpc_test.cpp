@@ -35,6 +35,17 @@ TEST(RpcTest, InvalidParamsNamesTheField) {
   EXPECT_EQ(e.data, Json({{"field", "constraints[2].weight"}}));
 }
 
+// A result given as text (one that embeds a frame's text) makes the same response, byte for byte,
+// as the same result given as a tree.
+TEST(RpcTest, AResultGivenAsTextMakesTheSameResponse) {
+  const Json result = {{"rev", 3}, {"frame", {{"q", {0.5, -1.25}}, {"scene", "s\u00e9"}}}};
+  for (const Json& id : {Json(7), Json("a1"), Json(nullptr)}) {
+    EXPECT_EQ(raw_result_text(id, RawResult{wire_text(result)}), result_text(id, result)) << id;
+  }
+  // Invalid UTF-8 is repaired on the way, as in every other response.
+  EXPECT_EQ(Json::parse(wire_text(Json("a\xff"))), Json("a\xef\xbf\xbd"));
+}
+
 TEST(RpcTest, ResponsesAndNotificationsAreJsonRpc20) {
   const Json result = Json::parse(result_text("a1", {{"x", 1}}));
   EXPECT_EQ(result, Json({{"jsonrpc", "2.0"}, {"id", "a1"}, {"result", {{"x", 1}}}}));

@@ -8,7 +8,7 @@
 namespace stance::load {
 namespace {
 
-// A frame as stance-server writes it (SceneService::flush_frames around frame_json's dump).
+// A frame as stance-server writes it (SceneService::flush_frames around frame_text's text).
 std::string server_frame(const std::string& scene, std::uint64_t seq, std::uint64_t rev) {
   nlohmann::json body{
       {"scene", scene},

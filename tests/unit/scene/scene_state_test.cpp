@@ -112,7 +112,8 @@ TEST(Frame, SaysWhetherTheSolveWasTriedAgainFromRest) {
           std::uniform_real_distribution<double>(model.dof_lower[i], model.dof_upper[i])(rng);
     }
     scene.report = solve_scene(*figure, scene.state, scene.data, options);
-    const std::string restart = frame_json(scene, FrameFields{})["solve"]["restart"];
+    const std::string restart =
+        nlohmann::json::parse(frame_text(scene, FrameFields{}))["solve"]["restart"];
     EXPECT_EQ(restart, !scene.report.restarted     ? "none"
                        : scene.report.restart_kept ? "kept"
                                                    : "discarded")
