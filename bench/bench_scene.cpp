@@ -18,6 +18,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -142,14 +143,56 @@ void drain(boost::asio::io_context& context) {
   }
 }
 
-json call(SceneService& service, const std::shared_ptr<CountingPeer>& peer,
-          boost::asio::io_context& context, const std::string& method, json params) {
-  service.on_request(peer, net::Request{1, false, method, std::move(params)});
-  drain(context);
-  const json response = json::parse(peer->last);
-  if (!response.contains("result")) throw std::runtime_error(method + ": " + peer->last);
-  return response["result"];
-}
+// A SceneService on this thread's io_context (the server's default: solving on the network
+// threads), with a fresh data directory and one connected peer. ok() is false, with the reason
+// in error(), when the directory could not be made.
+class LocalService {
+ public:
+  explicit LocalService(SceneServiceConfig config) {
+    char dir_template[] = "/tmp/stance-bench-service.XXXXXX";
+    if (mkdtemp(dir_template) == nullptr) return;
+    dir_ = dir_template;
+    config.data_dir = dir_;
+    config.threads = 0;
+    config.io_context = &context_;
+    service_.emplace(config);
+    service_->on_connect(peer);
+  }
+  ~LocalService() {
+    if (service_) {
+      service_->on_disconnect(peer);
+      drain(context_);
+      context_.stop();  // the service, going, journals what is left itself
+      service_.reset();
+    }
+    if (!dir_.empty()) std::filesystem::remove_all(dir_);
+  }
+  LocalService(const LocalService&) = delete;
+  LocalService& operator=(const LocalService&) = delete;
+
+  bool ok() const { return service_.has_value(); }
+  static const char* error() { return "cannot make a data directory under /tmp"; }
+
+  /// Hands a request (or, with a null id, a notification) over and runs what it queued.
+  void send(const json& id, const std::string& method, json params) {
+    service_->on_request(peer, net::Request{id, id.is_null(), method, std::move(params)});
+    drain(context_);
+  }
+  /// A request's result; throws with the response when it is an error.
+  json call(const std::string& method, json params) {
+    send(1, method, std::move(params));
+    const json response = json::parse(peer->last);
+    if (!response.contains("result")) throw std::runtime_error(method + ": " + peer->last);
+    return response["result"];
+  }
+
+  const std::shared_ptr<CountingPeer> peer = std::make_shared<CountingPeer>();
+
+ private:
+  boost::asio::io_context context_;
+  std::filesystem::path dir_;
+  std::optional<SceneService> service_;
+};
 
 // What the thread does for `pause` between two moves: 0 sleeps (as the server's threads do
 // between the moves of a 60 Hz drag), 1 polls the clock (as --busy-poll polls the sockets), 2
@@ -174,73 +217,56 @@ void between_moves(std::chrono::milliseconds pause, int between) {
 // a round trip, without the network): back to back, or one every `pause_ms` with the thread
 // doing `between` (between_moves) in between. Counters: the median and p90 of the moves, us.
 void BM_ServiceGoalMove(benchmark::State& state) {
-  char dir_template[] = "/tmp/stance-bench-service.XXXXXX";
-  if (mkdtemp(dir_template) == nullptr) {
-    state.SkipWithError("cannot make a data directory under /tmp");
+  SceneServiceConfig config;
+  config.max_frame_hz = 1e9;  // every move's frame is sent, none waits for a rate
+  LocalService service(config);
+  if (!service.ok()) {
+    state.SkipWithError(LocalService::error());
     return;
   }
-  const std::filesystem::path dir = dir_template;
-  boost::asio::io_context context;
-  {
-    SceneServiceConfig config;
-    config.data_dir = dir;
-    config.threads = 0;
-    config.io_context = &context;
-    config.max_frame_hz = 1e9;  // every move's frame is sent, none waits for a rate
-    SceneService service(config);
-    auto peer = std::make_shared<CountingPeer>();
-    service.on_connect(peer);
-    const json palm =
-        call(service, peer, context, "pose.get",
-             {{"scene", "default"}, {"sites", {"right_palm"}}})["sites"]["right_palm"]["position"];
-    const Vec3 centre(palm[0].get<double>(), palm[1].get<double>() + 0.15,
-                      palm[2].get<double>() + 0.15);
-    const json added = call(service, peer, context, "constraint.add",
-                            {{"scene", "default"},
-                             {"kind", "position"},
-                             {"site", "right_palm"},
-                             {"target", {{"position", {centre.x(), centre.y(), centre.z()}}}}});
-    const std::uint64_t constraint = added["constraint"]["id"];
-    call(service, peer, context, "frames.subscribe", {{"scene", "default"}, {"max_hz", 1e9}});
-    const auto move = [&](int step) {
-      const double a = 2.0 * M_PI * (step % 120) / 120.0;
-      const Vec3 p = centre + 0.1 * Vec3(std::cos(a), std::sin(a), 0.0);
-      service.on_request(peer, net::Request{nullptr,
-                                            true,
-                                            "goal.move",
-                                            {{"scene", "default"},
-                                             {"constraint", constraint},
-                                             {"position", {p.x(), p.y(), p.z()}}}});
-      drain(context);
-    };
-    for (int step = 0; step < 120; ++step) move(step);  // onto the circle, and once round it
-    const auto pause = std::chrono::milliseconds(state.range(0));
-    const int between = static_cast<int>(state.range(1));
-    std::vector<double> micros;
-    int step = 0;
-    bool framed = true;
-    for (auto _ : state) {
-      if (pause.count() > 0) between_moves(pause, between);
-      const std::size_t frames = peer->frames;
-      const auto start = std::chrono::steady_clock::now();
-      move(step++);
-      framed = framed && peer->frames > frames;
-      const double seconds = std::chrono::duration<double>(peer->last_frame_at - start).count();
-      state.SetIterationTime(seconds);
-      micros.push_back(seconds * 1e6);
-    }
-    if (!framed) state.SkipWithError("a move got no frame");
-    std::sort(micros.begin(), micros.end());
-    if (!micros.empty()) {
-      state.counters["median_us"] = micros[micros.size() / 2];
-      state.counters["p90_us"] = micros[micros.size() * 9 / 10];
-    }
-    state.counters["frame_bytes"] = static_cast<double>(peer->bytes);
-    service.on_disconnect(peer);
-    drain(context);
-    context.stop();  // the service, going, journals what is left itself
+  const auto& peer = service.peer;
+  const json palm = service.call(
+      "pose.get",
+      {{"scene", "default"}, {"sites", {"right_palm"}}})["sites"]["right_palm"]["position"];
+  const Vec3 centre(palm[0].get<double>(), palm[1].get<double>() + 0.15,
+                    palm[2].get<double>() + 0.15);
+  const json added = service.call(
+      "constraint.add", {{"scene", "default"},
+                         {"kind", "position"},
+                         {"site", "right_palm"},
+                         {"target", {{"position", {centre.x(), centre.y(), centre.z()}}}}});
+  const std::uint64_t constraint = added["constraint"]["id"];
+  service.call("frames.subscribe", {{"scene", "default"}, {"max_hz", 1e9}});
+  const auto move = [&](int step) {
+    const double a = 2.0 * M_PI * (step % 120) / 120.0;
+    const Vec3 p = centre + 0.1 * Vec3(std::cos(a), std::sin(a), 0.0);
+    service.send(
+        nullptr, "goal.move",
+        {{"scene", "default"}, {"constraint", constraint}, {"position", {p.x(), p.y(), p.z()}}});
+  };
+  for (int step = 0; step < 120; ++step) move(step);  // onto the circle, and once round it
+  const auto pause = std::chrono::milliseconds(state.range(0));
+  const int between = static_cast<int>(state.range(1));
+  std::vector<double> micros;
+  int step = 0;
+  bool framed = true;
+  for (auto _ : state) {
+    if (pause.count() > 0) between_moves(pause, between);
+    const std::size_t frames = peer->frames;
+    const auto start = std::chrono::steady_clock::now();
+    move(step++);
+    framed = framed && peer->frames > frames;
+    const double seconds = std::chrono::duration<double>(peer->last_frame_at - start).count();
+    state.SetIterationTime(seconds);
+    micros.push_back(seconds * 1e6);
   }
-  std::filesystem::remove_all(dir);
+  if (!framed) state.SkipWithError("a move got no frame");
+  std::sort(micros.begin(), micros.end());
+  if (!micros.empty()) {
+    state.counters["median_us"] = micros[micros.size() / 2];
+    state.counters["p90_us"] = micros[micros.size() * 9 / 10];
+  }
+  state.counters["frame_bytes"] = static_cast<double>(peer->bytes);
 }
 BENCHMARK(BM_ServiceGoalMove)
     ->ArgNames({"pause_ms", "between"})
@@ -263,38 +289,20 @@ BENCHMARK(BM_ServiceGoalMove)
 void BM_ServiceRead(benchmark::State& state) {
   static const char* const kMethods[] = {"scene.get", "constraint.list", "pose.get"};
   const std::string method = kMethods[state.range(0)];
-  char dir_template[] = "/tmp/stance-bench-read.XXXXXX";
-  if (mkdtemp(dir_template) == nullptr) {
-    state.SkipWithError("cannot make a data directory under /tmp");
+  LocalService service(SceneServiceConfig{});
+  if (!service.ok()) {
+    state.SkipWithError(LocalService::error());
     return;
   }
-  const std::filesystem::path dir = dir_template;
-  boost::asio::io_context context;
-  {
-    SceneServiceConfig config;
-    config.data_dir = dir;
-    config.threads = 0;
-    config.io_context = &context;
-    SceneService service(config);
-    auto peer = std::make_shared<CountingPeer>();
-    service.on_connect(peer);
-    call(service, peer, context, "constraint.add",
-         {{"scene", "default"},
-          {"kind", "position"},
-          {"site", "right_palm"},
-          {"target", {{"position", {-0.25, 1.3, 0.45}}}}});
-    std::size_t bytes = 0;
-    for (auto _ : state) {
-      service.on_request(peer, net::Request{7, false, method, {{"scene", "default"}}});
-      drain(context);
-      bytes = peer->last.size();
-    }
-    if (peer->last.find("\"result\"") == std::string::npos) state.SkipWithError(peer->last.c_str());
-    state.SetLabel(method);
-    state.counters["bytes"] = static_cast<double>(bytes);
-    context.stop();
-  }
-  std::filesystem::remove_all(dir);
+  service.call("constraint.add", {{"scene", "default"},
+                                  {"kind", "position"},
+                                  {"site", "right_palm"},
+                                  {"target", {{"position", {-0.25, 1.3, 0.45}}}}});
+  for (auto _ : state) service.send(7, method, {{"scene", "default"}});
+  const std::string& reply = service.peer->last;
+  if (reply.find("\"result\"") == std::string::npos) state.SkipWithError(reply.c_str());
+  state.SetLabel(method);
+  state.counters["bytes"] = static_cast<double>(reply.size());
 }
 BENCHMARK(BM_ServiceRead)->ArgName("method")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 
