@@ -4,7 +4,8 @@
 /// (its centre is `radius` in front of the start), once every `period` s at `rate` moves per
 /// second. Each move also carries its index k as a tag in x, x = start.x + k * kTagMetres (a
 /// nanometre per move, far below the solver's 0.1 mm tolerance), so the goal target a server
-/// reports (constraint.list) names exactly the last move it has applied: index_of() inverts position().
+/// reports (constraint.list) names exactly the last move it has applied: index_of() inverts
+/// position().
 
 #include <array>
 #include <cmath>

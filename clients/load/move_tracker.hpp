@@ -20,9 +20,9 @@
 /// L_c(r) >= k, which provably contains it; its round trip is that frame's receipt time minus the
 /// move's intended send time. Without coalescing (and with one editor) the bound is exact. With
 /// coalescing it lags until an anchor restores it: an anchor is the scene's exact state (R, m_c(R)
-/// for every editor), read by the client with constraint.list (the goal target of each editor names its
-/// last applied move, see drag_path.hpp). The tracker asks for one when a move sent before a frame
-/// arrived is still unmatched after it (wants_anchor()).
+/// for every editor), read by the client with constraint.list (the goal target of each editor names
+/// its last applied move, see drag_path.hpp). The tracker asks for one when a move sent before a
+/// frame arrived is still unmatched after it (wants_anchor()).
 ///
 /// Times are integers (ns on any one clock). Plain data and logic; not thread-safe (the load
 /// tester runs a scene's connections on one strand).
