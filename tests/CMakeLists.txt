@@ -33,11 +33,13 @@ add_subdirectory(unit/load)
 add_subdirectory(integration/server)
 add_subdirectory(reliability)
 
-# The programs are tests too, failure paths included.
-add_test(NAME demo.reaches_with_feet_planted COMMAND stance-demo)
+# The programs are tests too, failure paths included. The reaches show what the solve reaches,
+# not how fast (a benchmark's job): a cap no sanitizer build on a slow host reaches (BFGS took
+# 58 ms of the default 50 ms under ASan on a slowed host).
+add_test(NAME demo.reaches_with_feet_planted COMMAND stance-demo --max-seconds 10)
 set_tests_properties(demo.reaches_with_feet_planted PROPERTIES
   PASS_REGULAR_EXPRESSION "status converged")
-add_test(NAME demo.bfgs_reaches_with_feet_planted COMMAND stance-demo --method bfgs)
+add_test(NAME demo.bfgs_reaches_with_feet_planted COMMAND stance-demo --method bfgs --max-seconds 10)
 set_tests_properties(demo.bfgs_reaches_with_feet_planted PROPERTIES
   PASS_REGULAR_EXPRESSION "status converged")
 add_test(NAME demo.female_figure COMMAND stance-demo --sex female --stature 1.62 --mass 58)
@@ -48,6 +50,9 @@ set_tests_properties(demo.rejects_a_missing_figure_file PROPERTIES
 add_test(NAME demo.rejects_an_impossible_stature COMMAND stance-demo --stature 7)
 set_tests_properties(demo.rejects_an_impossible_stature PROPERTIES
   PASS_REGULAR_EXPRESSION "stature_m: must be between")
+add_test(NAME demo.rejects_a_zero_time_cap COMMAND stance-demo --max-seconds 0)
+set_tests_properties(demo.rejects_a_zero_time_cap PROPERTIES
+  PASS_REGULAR_EXPRESSION "--max-seconds: Value 0 not in range")
 # The load tester against a server it starts (clients/load), and its failure paths.
 add_test(NAME load.smoke COMMAND ${PROJECT_SOURCE_DIR}/clients/load/run_smoke.sh
          $<TARGET_FILE:stance-server> $<TARGET_FILE:stance-load>)

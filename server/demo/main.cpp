@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--mass", human.mass_kg, "body mass of the built-in human, kg");
   app.add_option("--sex", sex, "male or female")->check(CLI::IsMember({"male", "female"}));
   app.add_option("--method", method, "solver: lm or bfgs")->check(CLI::IsMember({"lm", "bfgs"}));
+  double max_seconds = stance::SolverOptions{}.max_seconds;
+  app.add_option("--max-seconds", max_seconds, "wall-clock cap of the solve, s")
+      ->check(CLI::Range(1e-6, 3600.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   human.sex = sex == "female" ? stance::Sex::kFemale : stance::Sex::kMale;
 
@@ -68,6 +72,7 @@ int main(int argc, char** argv) {
         method == "bfgs" ? stance::SolverMethod::kBfgs : stance::SolverMethod::kLevenbergMarquardt;
     options.position_tolerance = 1e-3;
     options.angle_tolerance = 0.5 * M_PI / 180.0;
+    options.max_seconds = max_seconds;
     const stance::SolveResult result = stance::solve(model, data, cs, options);
 
     std::printf("\nDemo reach (%s): status %s, %d iterations, %.1f us, energy %.3g -> %.3g\n",

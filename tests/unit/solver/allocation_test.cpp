@@ -23,6 +23,9 @@ TEST(SolverAllocation, WarmSolvesAllocateNothing) {
     SolverOptions options;
     options.method = method;
     options.posture_weight = 1e-4;
+    // What is checked is the allocations and that the solves converge, not their time: the
+    // default 50 ms cap cuts short a BFGS solve under a sanitizer on a slow host.
+    options.max_seconds = 10.0;
     SolverWorkspace workspace(model);
     SolveResult result;
     cs.back().target_position = start;
