@@ -116,11 +116,13 @@ class JsonWriter {
 /// Adds the member `key` (a fixed identifier that needs no escaping) with `value`, JSON text, at
 /// the end of `object`, a JSON object's text.
 inline void add_member(std::string& object, std::string_view key, std::string_view value) {
-  if (object.size() < 2 || object.back() != '}') {
+  const std::size_t open = object.find_first_not_of(" \t\n\r");
+  if (open == std::string::npos || object[open] != '{' || object.back() != '}' ||
+      object.size() - open < 2) {
     throw std::invalid_argument("add_member: not a JSON object's text");
   }
   object.pop_back();
-  if (object.find_last_not_of(" \t\n\r") != object.find_first_of('{')) object += ',';
+  if (object[object.find_last_not_of(" \t\n\r")] != '{') object += ',';  // not empty
   object += '"';
   object += key;
   object += "\":";

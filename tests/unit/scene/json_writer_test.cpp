@@ -55,7 +55,7 @@ TEST(JsonWriterTest, AddMemberAppendsToAnObjectsText) {
 }
 
 TEST(JsonWriterTest, AddMemberRefusesWhatIsNotAnObject) {
-  for (std::string bad : {"", "}", "[1]", "3"}) {
+  for (std::string bad : {"", "}", "[1]", "3", "x}", "  "}) {
     EXPECT_THROW(add_member(bad, "a", "1"), std::invalid_argument) << bad;
   }
 }
