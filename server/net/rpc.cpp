@@ -4,15 +4,11 @@
 
 namespace stance::rpc {
 
-namespace {
-
-/// Serialises for the wire: compact, and a string that is not valid UTF-8 (which a handler might
-/// pass through from somewhere) is repaired with U+FFFD instead of throwing.
-std::string wire(const Json& message) {
-  return message.dump(-1, ' ', false, Json::error_handler_t::replace);
+// A string that is not valid UTF-8 (which a handler might pass through from somewhere) is
+// repaired with U+FFFD instead of throwing.
+std::string wire_text(const Json& value) {
+  return value.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
-
-}  // namespace
 
 const char* code_name(int error_code) {
   switch (error_code) {
@@ -62,29 +58,27 @@ Error invalid_params(std::string_view field, std::string_view problem) {
 }
 
 std::string result_text(const Json& id, const Json& result) {
-  return wire(Json{{"jsonrpc", "2.0"}, {"id", id}, {"result", result}});
+  return wire_text(Json{{"jsonrpc", "2.0"}, {"id", id}, {"result", result}});
 }
 
 std::string raw_result_text(const Json& id, const RawResult& result) {
   // The members in name order, as nlohmann::json writes them.
   std::string text = R"({"id":)";
-  text += wire(id);
+  text += wire_text(id);
   text += R"(,"jsonrpc":"2.0","result":)";
   text += result.text;
   text += '}';
   return text;
 }
 
-std::string wire_text(const Json& value) { return wire(value); }
-
 std::string error_text(const Json& id, const Error& error) {
   Json body{{"code", error.code}, {"message", error.message}};
   if (!error.data.is_null()) body["data"] = error.data;
-  return wire(Json{{"jsonrpc", "2.0"}, {"id", id}, {"error", std::move(body)}});
+  return wire_text(Json{{"jsonrpc", "2.0"}, {"id", id}, {"error", std::move(body)}});
 }
 
 std::string notification_text(std::string_view method, const Json& params) {
-  return wire(Json{{"jsonrpc", "2.0"}, {"method", std::string(method)}, {"params", params}});
+  return wire_text(Json{{"jsonrpc", "2.0"}, {"method", std::string(method)}, {"params", params}});
 }
 
 }  // namespace stance::rpc
