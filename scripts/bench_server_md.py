@@ -141,8 +141,11 @@ lines.append("(The server polling is `stance-server --busy-poll 20000`, the clie
 lines.append("")
 lines.append("| target | measured | ratio to target | status |")
 lines.append("|---|---:|---:|---|")
-lines.append("| 1 client: round trip median <= 150 us | %s us | %.2f | %s |" % (
+lines.append("| 1 client, default settings (both sides sleep between moves): round trip median <= 150 us | %s us | %.2f | %s |" % (
     us(rt1["p50"]), rt1["p50"] / 150.0, status(rt1["p50"] <= 150.0)))
+rt1p = r["single_server_poll"]["round_trip_us"]
+lines.append("| 1 client, the server busy-polling (`--busy-poll 20000`, a core spent while the drag lasts): round trip median <= 150 us | %s us | %.2f | %s |" % (
+    us(rt1p["p50"]), rt1p["p50"] / 150.0, status(rt1p["p50"] <= 150.0)))
 lines.append("| 100 scenes x 60 Hz: round trip p99 <= 1 ms | %s us | %.2f | %s |" % (
     us(rt100["p99"]), rt100["p99"] / 1000.0, status(rt100["p99"] <= 1000.0)))
 lines.append("| 100 scenes x 60 Hz: no frame backlog | %s frames dropped, %d moves coalesced | | %s |" % (
