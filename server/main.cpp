@@ -11,6 +11,7 @@
 #include "common/check.hpp"
 #include "net/metrics.hpp"
 #include "net/server.hpp"
+#include "net/server_state.hpp"
 #include "scene/scene_service.hpp"
 #include "scene/scene_store.hpp"
 
@@ -135,10 +136,14 @@ int main(int argc, char** argv) {
     stance::net::Server server(net, service, metrics, context);
     server.start();
     spdlog::info(
-        "stance-server listening on http://{}:{}/ (WebSocket ws://{}:{}/ws), data dir {}, "
-        "{} scene(s)",
-        net.bind_address, server.port(), net.bind_address, server.port(), data_dir,
-        service.scene_count());
+        "{} listening on http://{}:{}/ (WebSocket ws://{}:{}/ws, subprotocol {}), data dir {}, "
+        "{} scene(s), {} network thread(s){}{}",
+        stance::net::server_name(), net.bind_address, server.port(), net.bind_address,
+        server.port(), stance::net::kSubprotocol, data_dir, service.scene_count(), net.threads,
+        solver_threads > 0 ? fmt::format(", {} solver thread(s)", solver_threads) : std::string(),
+        net.busy_poll.count() > 0
+            ? fmt::format(", polling {} us before sleeping", net.busy_poll.count())
+            : std::string());
     std::printf("Stance is running: open http://%s:%u/ in a browser (Ctrl-C stops it)\n",
                 net.bind_address.c_str(), server.port());
     std::fflush(stdout);

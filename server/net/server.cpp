@@ -86,7 +86,9 @@ class Server::Impl {
         }
       });
     }
-    spdlog::info("{} listening on {}:{} (WebSocket /ws, subprotocol {}), {} thread(s){}",
+    // The program's own startup line (main.cpp) says where and with what; this one is for
+    // whoever embeds the server.
+    spdlog::debug("{} listening on {}:{} (WebSocket /ws, subprotocol {}), {} thread(s){}",
                  server_name(), config.bind_address, listener_->port(), kSubprotocol,
                  config.threads,
                  config.busy_poll.count() > 0
