@@ -89,11 +89,11 @@ class Server::Impl {
     // The program's own startup line (main.cpp) says where and with what; this one is for
     // whoever embeds the server.
     spdlog::debug("{} listening on {}:{} (WebSocket /ws, subprotocol {}), {} thread(s){}",
-                 server_name(), config.bind_address, listener_->port(), kSubprotocol,
-                 config.threads,
-                 config.busy_poll.count() > 0
-                     ? fmt::format(" polling {} us before they sleep", config.busy_poll.count())
-                     : std::string());
+                  server_name(), config.bind_address, listener_->port(), kSubprotocol,
+                  config.threads,
+                  config.busy_poll.count() > 0
+                      ? fmt::format(" polling {} us before they sleep", config.busy_poll.count())
+                      : std::string());
   }
 
   std::uint16_t port() const {
