@@ -260,7 +260,11 @@ TEST_F(HostileClientsTest, AClientThatStopsReadingIsBoundedWarnedAndDropped) {
 // through their handshake: all are closed within the idle timeout (plus the ping it waits for),
 // and the server's descriptors return to their baseline.
 TEST_F(HostileClientsTest, DeadPeersAreReapedWithinTheIdleTimeout) {
-  constexpr double kIdle = 2.0;
+  // Opening the 80 connections must take less than the idle timeout, or the first are reaped
+  // before the last are open; under a sanitizer on a busy machine it has taken more than 2 s.
+  constexpr double kIdle = kSanitized ? 8.0 : 2.0;
+  const auto idle = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::duration<double>(kIdle));
   ServerProcess server(STANCE_SERVER_BINARY, dir.string(),
                        {"--idle-timeout", std::to_string(kIdle)});
   ASSERT_TRUE(server.started()) << server.output();
@@ -278,10 +282,10 @@ TEST_F(HostileClientsTest, DeadPeersAreReapedWithinTheIdleTimeout) {
     if (i % 2 == 1) s->send("GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: webso");
     raw.push_back(std::move(s));
   }
-  ASSERT_TRUE(eventually([&] { return open_fds(server.pid()) >= baseline + 80; }, 5000ms))
+  ASSERT_TRUE(eventually([&] { return open_fds(server.pid()) >= baseline + 80; }, idle / 2))
       << "the server holds a descriptor per connection";
   const auto t0 = Clock::now();
-  const bool reaped = eventually([&] { return open_fds(server.pid()) <= baseline; }, 4 * 2000ms);
+  const bool reaped = eventually([&] { return open_fds(server.pid()) <= baseline; }, 4 * idle);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   EXPECT_TRUE(reaped) << open_fds(server.pid()) << " descriptors, baseline " << baseline;
   EXPECT_LE(seconds, 2 * kIdle + 1.0);
