@@ -263,8 +263,8 @@ TEST_F(HostileClientsTest, DeadPeersAreReapedWithinTheIdleTimeout) {
   // Opening the 80 connections must take less than the idle timeout, or the first are reaped
   // before the last are open; under a sanitizer on a busy machine it has taken more than 2 s.
   constexpr double kIdle = kSanitized ? 8.0 : 2.0;
-  const auto idle = std::chrono::duration_cast<std::chrono::milliseconds>(
-      std::chrono::duration<double>(kIdle));
+  const auto idle =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(kIdle));
   ServerProcess server(STANCE_SERVER_BINARY, dir.string(),
                        {"--idle-timeout", std::to_string(kIdle)});
   ASSERT_TRUE(server.started()) << server.output();
