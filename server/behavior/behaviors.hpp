@@ -51,7 +51,8 @@ struct BalanceSettings {
   double weight = 0.5;           ///< kFloat: 0 = all weight on the left foot ... 1 = on the right
   bool hold_height = false;      ///< also hold the COM at `height` (squatting, rising)
   double height = 0.0;           ///< COM height goal when hold_height, m
-  double tolerance = 1e-4;       ///< kFixedPoint: accept when the COM moves less than this, m
+  double tolerance = 1e-4;       ///< kFixedPoint: accept when the COM is this close to the
+                                 ///< point of the lower torso the round held (a fixed point), m
   int max_outer_iterations = 8;  ///< kFixedPoint: cap on solve-recompute rounds
 };
 

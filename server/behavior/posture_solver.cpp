@@ -311,13 +311,20 @@ double solve_rounds(const Model& model, Data& data, const Behaviors& b,
     if (rounds > 1) {
       reserve_dominant_leg_for_balance(model, ws.rig, b.dominant, behaviour_constraints, ws);
     }
-    const Vec3 com_before = data.p_W_com;
     ws.options.max_seconds = seconds - spent;
     solve(model, data, ws.constraints, ws.options, ws.solver, report.solve);
     spent += report.solve.seconds;
     ++report.balance_iterations;
     center_of_mass(model, data);
-    if (rounds > 1 && (data.p_W_com - com_before).norm() < b.balance.tolerance) break;
+    // A fixed point: the COM the round held (a point of the lower torso) is where the COM now
+    // is. Were the test the COM's move since the last round instead, a round whose solve ends
+    // short of its minimum (a goal still pulling the trunk one way as the legs carry the lower
+    // torso the other) could stop with the COM still 4 mm off the balance point.
+    if (rounds > 1) {
+      const Constraint& bal = ws.constraints[static_cast<std::size_t>(balance_index)];
+      const Vec3 held = site_pose(model, data, bal.site) * bal.site_point;
+      if ((data.p_W_com - held).norm() < b.balance.tolerance) break;
+    }
     if (round + 1 < rounds && spent >= seconds) {
       report.solve.status = SolveStatus::kTimeLimit;
       break;
@@ -326,9 +333,38 @@ double solve_rounds(const Model& model, Data& data, const Behaviors& b,
   return spent;
 }
 
-// A restart from rest is kept when it at least halves the energy: two minima of about the same
-// energy (an unreachable goal met either way) are not worth a jump of the figure.
+// A restart is kept when it at least halves the energy: two minima of about the same energy (an
+// unreachable goal met either way) are not worth a jump of the figure. The energy compared is
+// that of the feet and the balance when the first try left one of them unmet, and the whole
+// energy otherwise: standing on both feet, balanced, comes before a hold. (Compared by the whole
+// energy, a restart that met the feet and balance of a deep squat on raised heels was thrown
+// away, as its holds were as far from their goals as the first try's, which had the free foot
+// 1.15 mm off, pushed into the floor, on the ankles' limits; found by the long robustness run.)
 constexpr double kRestartGain = 0.5;
+
+// The energy of the feet and balance constraints, the first `holds_begin` of the behaviours'.
+double stance_energy(const SolveResult& solve, std::size_t holds_begin) {
+  double e = 0.0;
+  for (std::size_t i = 0; i < holds_begin && i < solve.constraints.size(); ++i) {
+    e += solve.constraints[i].energy;
+  }
+  return e;
+}
+
+bool stance_met(const SolveResult& solve, std::size_t holds_begin) {
+  for (std::size_t i = 0; i < holds_begin && i < solve.constraints.size(); ++i) {
+    if (!solve.constraints[i].satisfied) return false;
+  }
+  return true;
+}
+
+// Whether the restart's solve `next` is better than the first try's `first` (see kRestartGain).
+bool restart_is_better(const SolveResult& first, const SolveResult& next, std::size_t holds_begin) {
+  if (!stance_met(first, holds_begin)) {
+    return stance_energy(next, holds_begin) < kRestartGain * stance_energy(first, holds_begin);
+  }
+  return stance_met(next, holds_begin) && next.energy < kRestartGain * first.energy;
+}
 
 // How many restarts a stuck solve gets, and the share of the time cap that must be left for one.
 constexpr int kRestarts = 2;
@@ -427,9 +463,13 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
   report.restarted = report.restart_kept = false;
   std::size_t behaviour_constraints = 0;
   const bool started_at_rest = at_rest(model, ws.options.frozen, data.q);
+  // The holds are the last of the behaviours' constraints; the feet and balance come first.
+  const std::size_t holds =
+      (b.pelvis_hold ? 1u : 0u) + (b.torso_hold ? 1u : 0u) + (b.head_hold ? 1u : 0u);
   const double spent =
       solve_rounds(model, data, b, goals, ws, behaviour_constraints, options.max_seconds);
   double left = options.max_seconds - spent;
+  const std::size_t holds_begin = behaviour_constraints - holds;
   if (stuck(report.solve, behaviour_constraints) &&
       left > kRestartTimeShare * options.max_seconds) {
     ws.first_try = data;
@@ -442,7 +482,7 @@ const PostureReport& solve_posture(const Model& model, Data& data, const Behavio
       forward_kinematics(model, data);
       center_of_mass(model, data);
       left -= solve_rounds(model, data, b, goals, ws, behaviour_constraints, left);
-      kept = report.solve.energy < kRestartGain * ws.first_report.solve.energy;
+      kept = restart_is_better(ws.first_report.solve, report.solve, holds_begin);
       if (!kept) {
         data = ws.first_try;
         report = ws.first_report;

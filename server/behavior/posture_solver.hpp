@@ -91,7 +91,9 @@ Vec3 balance_point(const Behaviors& behaviors, const BehaviorRig& rig);
 /// after the behaviours' in report.solve.constraints). A solve that ends in a minimum or at the
 /// iteration cap with a behaviour unmet (the feet, the balance, a hold) is tried again, within
 /// what is left of the time cap: from the rest posture, then (if that did not help) from one
-/// fixed posture drawn within the joint limits; a restart is kept when it halves the energy.
+/// fixed posture drawn within the joint limits; a restart is kept when it halves the energy of
+/// the feet and balance constraints if the first try left one of those unmet (standing comes
+/// before a hold), and the whole energy, with the feet and balance met, otherwise.
 /// After extreme goals the figure can be caught in a contorted minimum (a knee locked straight,
 /// a foot off its goal) that a solve from elsewhere does not reach. Throws FieldError for
 /// malformed goals or options before anything changes.

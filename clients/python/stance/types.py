@@ -286,7 +286,7 @@ class BalanceSettings:
     weight: float  #: float: 0 = all weight on the left foot ... 1 = on the right
     hold_height: bool  #: the centre of mass is also held at ``height``
     height: float  #: the centre of mass height goal, m
-    tolerance: float  #: fixed_point: accept when the COM moves less than this, m
+    tolerance: float  #: fixed_point: accept when the COM is this close to the point held, m
     max_outer_iterations: int  #: fixed_point: cap on solve-recompute rounds
 
     @classmethod

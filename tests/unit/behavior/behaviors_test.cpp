@@ -8,6 +8,7 @@
 #include "behavior/manipulations.hpp"
 #include "behavior/posture_solver.hpp"
 #include "common/check.hpp"
+#include "kinematics/center_of_mass.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "support/human.hpp"
 #include "support/posture_invariants.hpp"
@@ -246,6 +247,92 @@ TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
   EXPECT_LE(r.balance_error, 0.01);
   EXPECT_TRUE(r.support.com_inside);
   expect_feet_planted(0.01);
+}
+
+// A head goal out of the neck's reach (0.5 m to the side, below the eyes) pulls the trunk over
+// while the balance holds the COM: the paper's loop goes on until the COM it held (a point of
+// the lower torso) is the COM it finds, or it says it ran out of rounds. (It used to stop when
+// the COM moved less than its tolerance between rounds: with each round's solve cut short by
+// the goal, the legs carried the lower torso one way as the trunk went the other, and the loop
+// stopped with the COM 4.1 mm off the balance point; found by the long robustness run.)
+TEST_P(BehaviorsTest, AHeadGoalOutOfReachLeavesTheFigureBalanced) {
+  behaviors_.balance.mode = BalanceMode::kFloat;
+  behaviors_.balance.weight = 0.5;
+  Constraint head;
+  head.site = model_.site_id("eyes_midpoint");
+  head.target_position = Vec3(0.521159, 1.17033, 0.0423451);
+  head.name = "reach";
+  const PostureReport& r = solve(std::span(&head, 1));
+  EXPECT_GT(r.solve.constraints.back().position_error, 0.01);  // out of reach
+  if (GetParam() == BalanceMethod::kExact ||
+      r.balance_iterations < behaviors_.balance.max_outer_iterations) {
+    EXPECT_LE(r.balance_error, 0.002) << r.balance_iterations << " rounds";
+  }
+  expect_feet_planted();
+  std::cout << "balance error " << r.balance_error * 1e3 << " mm after " << r.balance_iterations
+            << " rounds, " << to_string(r.solve.status) << ", head goal "
+            << r.solve.constraints.back().position_error << " m off\n";
+}
+
+// A restart that stands the figure on its feet, balanced, is kept even when its holds are no
+// nearer their goals. The goals and the posture before the one failing step of 100,000 in the
+// long robustness run (exact balance, 2026-12-23): a squat 14 cm below standing on both heels
+// raised 16 degrees over a fixed balance point, with a pelvis and a head hold no posture meets. The
+// first try sticks on the ankles' dorsiflexion limit with the free foot 1.15 mm off its goal,
+// pushed into the floor; a restart meets the feet and the balance, but with the holds as far off
+// the whole energy did not halve, and the restart was thrown away.
+TEST_P(BehaviorsTest, ARestartThatMeetsTheFeetAndBalanceIsKept) {
+  const double q[] = {
+      -0.11868030228361107,  0.04063061118726518,     0.017453292519943295,  -0.38354472199000644,
+      0.70967129941913465,   -0.67045366253815719,    -0.52359877559829882,  -0.52359877559829882,
+      0.78539816339744828,   -0.08377580409572781,    0.084344603959316339,  0.034906585039886591,
+      0.88098419266580941,   0.51767698024264708,     -0.078539816339744828, 0.11522826587742817,
+      0.034906585039886591,  0.3490658503988659,      0.30092190707205835,   0.20538038471225664,
+      -0.23074287838174981,  -0.073303828583761846,   0.08695089914850393,   0.034906585039886591,
+      0.28760744196430438,   0.28760744196430438,     -0.062831853071795868, 0.086673673759123743,
+      0.034906585039886591,  -0.062831853071795868,   0.11334794964739972,   0.034906585039886591,
+      -0.08377580409572781,  0.12010944287646345,     -0.024366138214365188, -0.062831853071795868,
+      0.06222445831137343,   -0.034783802879602907,   -0.041887902047863905, -0.10471975511965978,
+      -0.057560582084221955, -0.041887902047863905,   -0.10471975511965978,  -0.039903740485253747,
+      -0.041887902047863905, -0.10471975511965978,    0.13962634015954636,   -0.034906585039886591,
+      -0.10471975511965978,  0.13962634015954636,     -0.027925268031909273, -0.10444246748063034,
+      0.13962634015954636,   -0.027925268031909273,   -0.1012769460725042,   0.13962634015954636,
+      -0.027925268031909273, -0.098437080706588409,   0.13962634015954636,   -0.027925268031909273,
+      -0.09599511109490004,  0.13962634015954636,     -0.026907771893981906, -0.094352280711620842,
+      0.15707963267948966,   0.91988099069789475,     0.4772405474396787,    -0.64577182323790194,
+      0.77754255434054009,   0.43561611604329964,     -0.16458216990695032,  -0.41320508064288014,
+      -0.69813170079773179,  -1.0143195637112963,     1.2246624553141512,    0.17351020087554267,
+      -0.92154525057092385,  0.50919316366396872,     0.013351990994671881,  0.17453292519943295,
+      0.019649240018885926,  0.069000059309381745,    0.17815746536222488,   0.010221030275567077,
+      -0.011502735785808233, -0.00011868567350918896, 0.0054487199064443088, -0.019810943415346442};
+  ASSERT_EQ(std::size(q), static_cast<std::size_t>(model_.ndofs()));
+  behaviors_.dominant = Foot::kRight;
+  for (int i = 0; i < model_.ndofs(); ++i) data_.q[i] = q[i];
+  behaviors_.feet[0] = FootGoal{Vec3(-0.018399367032887859, 0, 0.42164633630502968),
+                                -0.50570438889140457, false, 0.28760744196430438};
+  behaviors_.feet[1] = FootGoal{Vec3(-0.082712165990379713, 0, 0.21458095104027208),
+                                -0.50176601932586207, true, 0.28760744196430438};
+  behaviors_.balance.mode = BalanceMode::kFixed;
+  behaviors_.balance.point = Vec3(-0.0661206, 0, 0.346385);
+  behaviors_.balance.hold_height = true;
+  behaviors_.balance.height = 0.84167133079599332;
+  behaviors_.pelvis_orientation =
+      Eigen::AngleAxisd(0.63995037732133253,
+                        Vec3(-0.49994548086585555, -0.80044273351239881, -0.33067498624632535))
+          .toRotationMatrix();
+  behaviors_.head_hold = true;
+  behaviors_.head_orientation =
+      Eigen::AngleAxisd(2.8410395148945615,
+                        Vec3(-0.33136723041780591, -0.74934515643820088, -0.57330410353305594))
+          .toRotationMatrix();
+  options_.max_seconds = 5.0;  // the restarts run in what the first try leaves: no build reaches it
+  const PostureReport& r = solve();
+  EXPECT_TRUE(r.restarted);
+  EXPECT_GT(ws_.first_report.solve.constraints[0].position_error, 1e-3);  // the first try's foot
+  EXPECT_TRUE(r.restart_kept);
+  EXPECT_LE(r.balance_error, 0.002);
+  EXPECT_NEAR(r.com.y(), behaviors_.balance.height, 0.002);
+  EXPECT_LE((site(ws_.rig.ball[0]).p - behaviors_.feet[0].ball).norm(), 1e-3);
 }
 
 // After extreme goals a solve can end in a contorted minimum (a knee locked straight, a foot off
