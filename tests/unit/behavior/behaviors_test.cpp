@@ -251,16 +251,16 @@ TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
 
 // A head goal out of the neck's reach (0.5 m to the side, below the eyes) pulls the trunk over
 // while the balance holds the COM: the paper's loop goes on until the COM it held (a point of
-// the lower torso) is the COM it finds, or it says it ran out of rounds. (It used to stop when
-// the COM moved less than its tolerance between rounds: with each round's solve cut short by
-// the goal, the legs carried the lower torso one way as the trunk went the other, and the loop
-// stopped with the COM 4.1 mm off the balance point; found by the long robustness run.)
+// the lower torso) is the COM it finds, or says it ran out of rounds. (The goal of the one
+// failing step of 100,000 in the long robustness run, fixed-point balance, 2026-12-23, from
+// standing: the loop stopped when the COM moved less than its tolerance between rounds, and with
+// each round cut short by the goal's iteration cap the legs carried the lower torso one way as
+// the trunk went the other: it stopped after 6 rounds with the COM 4.1 mm off the balance point.
+// Now it runs its 8 rounds and ends 0.7 mm off.)
 TEST_P(BehaviorsTest, AHeadGoalOutOfReachLeavesTheFigureBalanced) {
-  behaviors_.balance.mode = BalanceMode::kFloat;
-  behaviors_.balance.weight = 0.5;
   Constraint head;
   head.site = model_.site_id("eyes_midpoint");
-  head.target_position = Vec3(0.521159, 1.17033, 0.0423451);
+  head.target_position = Vec3(0.52115862870827934, 1.1703314279944499, 0.042345122527637433);
   head.name = "reach";
   const PostureReport& r = solve(std::span(&head, 1));
   EXPECT_GT(r.solve.constraints.back().position_error, 0.01);  // out of reach
