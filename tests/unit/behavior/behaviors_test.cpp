@@ -35,6 +35,14 @@ class BehaviorsTest : public ::testing::TestWithParam<BalanceMethod> {
   }
 
   Pose site(int id) const { return site_pose(model_, data_, id); }
+  // A position goal named "reach" for the site `name`.
+  Constraint reach_goal(const char* name, const Vec3& target) const {
+    Constraint c;
+    c.site = model_.site_id(name);
+    c.target_position = target;
+    c.name = "reach";
+    return c;
+  }
   Pose site(const char* name) const { return site(model_.site_id(name)); }
 
   // Solves and checks what holds after every solve: limits, no NaN, a filled report (test 8).
@@ -234,10 +242,7 @@ TEST_P(BehaviorsTest, DraggedHandFollowsWhileBalanced) {
 
 // 9. An unreachable hand goal: bounded in time, feet planted, balanced, and the report says so.
 TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
-  Constraint reach;
-  reach.site = model_.site_id("right_fingertip");
-  reach.target_position = Vec3(0.0, 1.3, 3.0);
-  reach.name = "reach";
+  const Constraint reach = reach_goal("right_fingertip", Vec3(0.0, 1.3, 3.0));
   const PostureReport& r = solve(std::span(&reach, 1));
   EXPECT_NE(r.solve.status, SolveStatus::kConverged);
   // Within the time cap, the restarts included (one iteration's overshoot allowed: the cap is
@@ -258,10 +263,8 @@ TEST_P(BehaviorsTest, UnreachableReachKeepsFeetAndBalance) {
 // the trunk went the other: it stopped after 6 rounds with the COM 4.1 mm off the balance point.
 // Now it runs its 8 rounds and ends 0.7 mm off.)
 TEST_P(BehaviorsTest, AHeadGoalOutOfReachLeavesTheFigureBalanced) {
-  Constraint head;
-  head.site = model_.site_id("eyes_midpoint");
-  head.target_position = Vec3(0.52115862870827934, 1.1703314279944499, 0.042345122527637433);
-  head.name = "reach";
+  const Constraint head = reach_goal(
+      "eyes_midpoint", Vec3(0.52115862870827934, 1.1703314279944499, 0.042345122527637433));
   const PostureReport& r = solve(std::span(&head, 1));
   EXPECT_GT(r.solve.constraints.back().position_error, 0.01);  // out of reach
   if (GetParam() == BalanceMethod::kExact ||
