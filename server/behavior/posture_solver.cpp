@@ -351,8 +351,9 @@ double stance_energy(const SolveResult& solve, std::size_t holds_begin) {
   return e;
 }
 
-bool stance_met(const SolveResult& solve, std::size_t holds_begin) {
-  for (std::size_t i = 0; i < holds_begin && i < solve.constraints.size(); ++i) {
+// Whether the first `end` constraints of the solve are met.
+bool all_met(const SolveResult& solve, std::size_t end) {
+  for (std::size_t i = 0; i < end && i < solve.constraints.size(); ++i) {
     if (!solve.constraints[i].satisfied) return false;
   }
   return true;
@@ -360,10 +361,10 @@ bool stance_met(const SolveResult& solve, std::size_t holds_begin) {
 
 // Whether the restart's solve `next` is better than the first try's `first` (see kRestartGain).
 bool restart_is_better(const SolveResult& first, const SolveResult& next, std::size_t holds_begin) {
-  if (!stance_met(first, holds_begin)) {
+  if (!all_met(first, holds_begin)) {
     return stance_energy(next, holds_begin) < kRestartGain * stance_energy(first, holds_begin);
   }
-  return stance_met(next, holds_begin) && next.energy < kRestartGain * first.energy;
+  return all_met(next, holds_begin) && next.energy < kRestartGain * first.energy;
 }
 
 // How many restarts a stuck solve gets, and the share of the time cap that must be left for one.
@@ -407,10 +408,7 @@ bool stuck(const SolveResult& solve, std::size_t behaviour_constraints) {
   if (solve.status == SolveStatus::kConverged || solve.status == SolveStatus::kTimeLimit) {
     return false;
   }
-  for (std::size_t i = 0; i < behaviour_constraints && i < solve.constraints.size(); ++i) {
-    if (!solve.constraints[i].satisfied) return true;
-  }
-  return false;
+  return !all_met(solve, behaviour_constraints);
 }
 
 }  // namespace

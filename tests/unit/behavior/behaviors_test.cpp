@@ -8,7 +8,6 @@
 #include "behavior/manipulations.hpp"
 #include "behavior/posture_solver.hpp"
 #include "common/check.hpp"
-#include "kinematics/center_of_mass.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "support/human.hpp"
 #include "support/posture_invariants.hpp"
@@ -35,6 +34,7 @@ class BehaviorsTest : public ::testing::TestWithParam<BalanceMethod> {
   }
 
   Pose site(int id) const { return site_pose(model_, data_, id); }
+  Pose site(const char* name) const { return site(model_.site_id(name)); }
   // A position goal named "reach" for the site `name`.
   Constraint reach_goal(const char* name, const Vec3& target) const {
     Constraint c;
@@ -43,7 +43,6 @@ class BehaviorsTest : public ::testing::TestWithParam<BalanceMethod> {
     c.name = "reach";
     return c;
   }
-  Pose site(const char* name) const { return site(model_.site_id(name)); }
 
   // Solves and checks what holds after every solve: limits, no NaN, a filled report (test 8).
   const PostureReport& solve(std::span<const Constraint> goals = {}) {
