@@ -72,7 +72,7 @@ struct Behaviors {
   BalanceSettings balance;       ///< how balance is kept
   bool pelvis_hold = true;       ///< hold the pelvis orientation
   Mat3 pelvis_orientation = Mat3::Identity();
-  bool torso_hold = false;  ///< hold the chest orientation (with it, a forward pelvis squats)
+  bool torso_hold = false;  ///< hold the chest orientation (a tilted pelvis bends the spine)
   Mat3 torso_orientation = Mat3::Identity();
   bool head_hold = false;  ///< hold the head orientation, with the neck joints
   Mat3 head_orientation = Mat3::Identity();

@@ -2,6 +2,7 @@
 // the paper describes (balance on and both feet planted unless the test says otherwise).
 #include <iostream>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -84,9 +85,10 @@ TEST_P(BehaviorsTest, BendingForwardShiftsTheHipsBack) {
 
 // 2. With the torso held, rotating the pelvis forward squats with the head up.
 TEST_P(BehaviorsTest, PelvisForwardWithTorsoHoldSquatsHeadUp) {
-  GTEST_SKIP() << "not met yet (issue #3): chest and head hold to 0.0 degrees and balance holds, "
-                  "but the hips shift back 4-8 cm on the ankles with the knees straight (at their "
-                  "limit) instead of squatting: the pelvis drops 1-4 mm, not 3 cm";
+  GTEST_SKIP() << "not met (issue #3, blocked): chest and head hold to 0.0 degrees and balance "
+                  "holds, but a forward pelvis under an upright chest is met by the hips on "
+                  "straight knees (PelvisForwardWithTorsoHoldArchesTheBackOnStraightKnees): the "
+                  "pelvis drops 1-3 mm, not 3 cm";
   const Vec3 pelvis_before = site("pelvis_centre").p;
   const Mat3 chest_before = site("chest").R, head_before = site("eyes_midpoint").R;
   behaviors_.torso_hold = true;
@@ -116,6 +118,36 @@ TEST_P(BehaviorsTest, PelvisTuckedWithTorsoHoldSquatsHeadUp) {
   EXPECT_LE(Eigen::AngleAxisd(head_before.transpose() * site("eyes_midpoint").R).angle(), 2 * kDeg);
   EXPECT_LE(r.balance_error, 0.002);
   expect_feet_planted();
+}
+
+// What test 2's forward rotation does instead, and why no squat: under an upright chest the
+// lumbar spine extends by the pelvis's tilt, the hips flex by it, and the ankles lean the figure
+// back to keep the balance. With the knees straight, the pelvis's pitch and the balance fix the
+// ankle and hip angles; bending a knee tilts the pelvis backward and is the one move its forward
+// goal does not want (the least-change step would extend the knees past straight), so they stay
+// at their limit at every tilt up to the hips' range (15-60 degrees, both balance methods).
+TEST_P(BehaviorsTest, PelvisForwardWithTorsoHoldArchesTheBackOnStraightKnees) {
+  const Vec3 pelvis_before = site("pelvis_centre").p;
+  const Mat3 chest_before = site("chest").R, head_before = site("eyes_midpoint").R;
+  behaviors_.torso_hold = true;
+  rotate_pelvis(behaviors_, 30 * kDeg, 0, 0);
+  const PostureReport& r = solve();
+  EXPECT_LE(Eigen::AngleAxisd(chest_before.transpose() * site("chest").R).angle(), 2 * kDeg);
+  EXPECT_LE(Eigen::AngleAxisd(head_before.transpose() * site("eyes_midpoint").R).angle(), 2 * kDeg);
+  EXPECT_LE(r.balance_error, 0.002);
+  expect_feet_planted();
+  // The pelvis tilts forward 30 degrees under the chest: the lumbar spine arches by as much.
+  const Pose pelvis = site("pelvis_centre"), chest = site("chest");
+  EXPECT_NEAR(Eigen::AngleAxisd(pelvis.R.transpose() * chest.R).angle(), 30 * kDeg, 1 * kDeg);
+  EXPECT_GT(pelvis.R.col(1).z(), std::sin(25 * kDeg)) << "the pelvis's up axis leans forward";
+  for (const char* side : {"left", "right"}) {
+    const std::string s(side);
+    EXPECT_GT(data_.q[model_.dof_id("hip_" + s + ".flexion")], 30 * kDeg) << side;
+    EXPECT_LT(data_.q[model_.dof_id("knee_" + s + ".flexion")], 1 * kDeg) << side;
+  }
+  // The hips go back over the heels to keep the balance, and hardly down.
+  EXPECT_LT(pelvis.p.z() - pelvis_before.z(), -0.03);
+  EXPECT_GT(pelvis.p.y() - pelvis_before.y(), -0.01);
 }
 
 // 3. Moving the centre of mass onto the left foot.
