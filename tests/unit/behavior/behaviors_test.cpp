@@ -125,7 +125,7 @@ TEST_P(BehaviorsTest, PelvisTuckedWithTorsoHoldSquatsHeadUp) {
 // back to keep the balance. With the knees straight, the pelvis's pitch and the balance fix the
 // ankle and hip angles; bending a knee tilts the pelvis backward and is the one move its forward
 // goal does not want (the least-change step would extend the knees past straight), so they stay
-// at their limit at every tilt up to the hips' range (15-60 degrees, both balance methods).
+// at their limit (measured at 15, 30 and 45 degrees, both balance methods; README, known limits).
 TEST_P(BehaviorsTest, PelvisForwardWithTorsoHoldArchesTheBackOnStraightKnees) {
   const Vec3 pelvis_before = site("pelvis_centre").p;
   const Mat3 chest_before = site("chest").R, head_before = site("eyes_midpoint").R;
