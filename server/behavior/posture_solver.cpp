@@ -8,6 +8,7 @@
 #include "kinematics/center_of_mass.hpp"
 #include "kinematics/forward_kinematics.hpp"
 #include "kinematics/reroot.hpp"
+#include "solver/residual.hpp"
 
 namespace stance {
 namespace {
@@ -288,6 +289,28 @@ void reserve_dominant_leg_for_balance(const Model& model, const BehaviorRig& rig
   }
 }
 
+// The paper's loop that ran out of rounds (or time) without a fixed point has no balance to
+// report in its last solve: that solve met the balance constraint for the point of the lower
+// torso it held, while the COM had moved on. The constraint is judged again at the COM, so that
+// the report, whether the solve is stuck and whether a restart is better all see the figure's
+// real balance. (Judged by the held point, first tries that ended 3.5 to 187 mm off the balance
+// point were kept over restarts that ended within 0.9 mm: the robustness walk, 2026-12-23.)
+// A "converged" solve whose COM is off is at the loop's round cap: an iteration limit.
+void judge_balance_at_com(const Model& model, const Data& data, const SolverOptions& options,
+                          Constraint& balance, ConstraintReport& rep, SolveResult& solve) {
+  balance.site_point = site_pose(model, data, balance.site).inverse() * data.p_W_com;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> r(residual_size(balance.kind));
+  constraint_residual(model, data, balance, r);
+  const double energy = balance.weight * r.squaredNorm();
+  solve.energy += energy - rep.energy;
+  rep.position_error = constraint_error(model, balance, r).position;
+  rep.energy = energy;
+  rep.satisfied = balance.weight == 0.0 || rep.position_error <= options.position_tolerance;
+  if (!rep.satisfied && solve.status == SolveStatus::kConverged) {
+    solve.status = SolveStatus::kIterationLimit;
+  }
+}
+
 // Solves under the assembled behaviours and `goals` within `seconds`; the paper's method repeats
 // with the COM recomputed until it stops moving, its rounds sharing the time (each gets what the
 // ones before left; a loop the time cuts short with the COM still moving ends as a time limit).
@@ -303,8 +326,9 @@ double solve_rounds(const Model& model, Data& data, const Behaviors& b,
           : 1;
   report.balance_iterations = 0;
   double spent = 0.0;
+  int balance_index = -1;
+  bool settled = rounds == 1;
   for (int round = 0; round < rounds; ++round) {
-    int balance_index = -1;
     assemble(model, data, b, ws, report.balance_point, balance_index);
     behaviour_constraints = ws.constraints.size();
     ws.constraints.insert(ws.constraints.end(), goals.begin(), goals.end());
@@ -323,12 +347,20 @@ double solve_rounds(const Model& model, Data& data, const Behaviors& b,
     if (rounds > 1) {
       const Constraint& bal = ws.constraints[static_cast<std::size_t>(balance_index)];
       const Vec3 held = site_pose(model, data, bal.site) * bal.site_point;
-      if ((data.p_W_com - held).norm() < b.balance.tolerance) break;
+      if ((data.p_W_com - held).norm() < b.balance.tolerance) {
+        settled = true;
+        break;
+      }
     }
     if (round + 1 < rounds && spent >= seconds) {
       report.solve.status = SolveStatus::kTimeLimit;
       break;
     }
+  }
+  if (!settled) {
+    judge_balance_at_com(
+        model, data, ws.options, ws.constraints[static_cast<std::size_t>(balance_index)],
+        report.solve.constraints[static_cast<std::size_t>(balance_index)], report.solve);
   }
   return spent;
 }

@@ -95,8 +95,12 @@ Vec3 balance_point(const Behaviors& behaviors, const BehaviorRig& rig);
 /// the feet and balance constraints if the first try left one of those unmet (standing comes
 /// before a hold), and the whole energy, with the feet and balance met, otherwise.
 /// After extreme goals the figure can be caught in a contorted minimum (a knee locked straight,
-/// a foot off its goal) that a solve from elsewhere does not reach. Throws FieldError for
-/// malformed goals or options before anything changes.
+/// a foot off its goal) that a solve from elsewhere does not reach. With the paper's balance
+/// loop, a loop that ends without a fixed point (at its round cap, or cut short by the time cap)
+/// has its balance constraint judged where the COM is, not at the point of the lower torso its
+/// last round held: in the report, for a restart and for the status, which is
+/// kIterationLimit when that round converged with the COM still off the balance point.
+/// Throws FieldError for malformed goals or options before anything changes.
 const PostureReport& solve_posture(const Model& model, Data& data, const Behaviors& behaviors,
                                    std::span<const Constraint> goals, const SolverOptions& options,
                                    PostureWorkspace& ws);

@@ -1,5 +1,6 @@
 // The behaviours of Phillips & Badler (1991) on the default figure: each test shows the behaviour
 // the paper describes (balance on and both feet planted unless the test says otherwise).
+#include <algorithm>
 #include <iostream>
 #include <random>
 #include <string>
@@ -393,6 +394,136 @@ TEST_P(BehaviorsTest, AStuckSolveIsTriedAgainFromRest) {
   }
   EXPECT_GE(restarts_kept, 1);
   std::cout << "restarts kept: " << restarts_kept << " of 30\n";
+}
+
+// The paper's loop that runs out of rounds is judged by where the COM is. The goals and the
+// posture before a step of the robustness walk (fixed-point balance, 2026-12-23): on both
+// heels raised 26 degrees, the COM held 1 cm higher over a fixed point, the right palm reaching
+// in front of the chest. The first try's 8 rounds end with the COM 187 mm off the balance point,
+// but its last round met the balance for the point of the lower torso it held; judged by that,
+// the first try looked balanced and the restart from rest, which ends balanced, was thrown away.
+TEST_P(BehaviorsTest, ALoopWithoutAFixedPointIsJudgedByItsCentreOfMass) {
+  const double q[] = {-0.11868238913561441,
+                      -0.05235987755982989,
+                      -0.017453292519943295,
+                      -0.0018950154740203068,
+                      -0.08592049380483284,
+                      -0.030382378166184158,
+                      0.0057027615756380006,
+                      0.077541253712206312,
+                      -0.023548704333466897,
+                      -0.08377580409572781,
+                      -0.10471975511965978,
+                      -0.034906585039886591,
+                      0,
+                      1.5783094576672514e-05,
+                      -0.078539816339744828,
+                      -0.13962634015954636,
+                      -0.034906585039886591,
+                      0.079775646000795591,
+                      -0.089680134252566823,
+                      0.067325361794359342,
+                      0.085305204914659719,
+                      -0.073303828583761846,
+                      -0.10471975511965978,
+                      -0.034906585039886591,
+                      -0,
+                      3.3483895752082417e-05,
+                      -0.062831853071795868,
+                      -0.10471975511965978,
+                      -0.034906585039886591,
+                      -0.062831853071795868,
+                      -0.13962634015954636,
+                      -0.034906585039886591,
+                      -0.08377580409572781,
+                      -0.15707963267948966,
+                      -0.034906585039886591,
+                      -0.062831853071795868,
+                      -0.02352372961845562,
+                      -0.034906585039886591,
+                      -0.041887902047863905,
+                      0.048009317349968279,
+                      -0.069813170079773182,
+                      -0.041887902047863905,
+                      0.062525858740727858,
+                      -0.12217304763960307,
+                      -0.041887902047863905,
+                      0.04384028521882747,
+                      -0.13962634015954636,
+                      -0.034906585039886591,
+                      0.10471975511965978,
+                      -0.13962634015954636,
+                      -0.027925268031909273,
+                      0.10471975511965978,
+                      -0.13962634015954636,
+                      -0.027925268031909273,
+                      0.10471975511965978,
+                      -0.13962634015954636,
+                      -0.027925268031909273,
+                      0.10471975511965978,
+                      -0.13962634015954636,
+                      -0.027925268031909273,
+                      0.10471975511965978,
+                      -0.13962634015954636,
+                      -0.027925268031909273,
+                      0.10471975511965978,
+                      -0.15707963267948966,
+                      0,
+                      0,
+                      0,
+                      0,
+                      0,
+                      -0.17453292519943295,
+                      -0.29883693270251377,
+                      0,
+                      0,
+                      0,
+                      0,
+                      -0.73822027088529363,
+                      -0.52359877559829882,
+                      -0.26423932520790677,
+                      0,
+                      0,
+                      0,
+                      0,
+                      0,
+                      0,
+                      -0.26601349681280201,
+                      1.3962634015954636,
+                      -0.52359877559829882};
+  ASSERT_EQ(std::size(q), static_cast<std::size_t>(model_.ndofs()));
+  behaviors_.dominant = Foot::kRight;
+  for (int i = 0; i < model_.ndofs(); ++i) data_.q[i] = q[i];
+  behaviors_.feet[0] =
+      FootGoal{Vec3(0.087999999999999953, -6.9388939039072284e-17, 0.12777135985066052),
+               1.8214596497756474e-17, true, 0.4506028590230105};
+  behaviors_.feet[1] =
+      FootGoal{Vec3(-0.087995693377237685, 1.3561625124475229e-05, 0.1277718530383293),
+               -0.055231374981228244, true, 0.4506028590230105};
+  behaviors_.balance.mode = BalanceMode::kFixed;
+  behaviors_.balance.point = Vec3(-0.0011034298224416386, 0, 0.16779603355072681);
+  behaviors_.balance.hold_height = true;
+  behaviors_.balance.height = 0.99488033130512687;
+  behaviors_.pelvis_hold = false;
+  const Constraint palm =
+      reach_goal("right_palm", Vec3(0.093344181763656775, 1.1337850617990899, 0.17837519542765823));
+  options_.max_seconds = 5.0;  // the restarts run in what the first try leaves: no build reaches it
+  const PostureReport& r = solve(std::span(&palm, 1));
+  EXPECT_LE(r.balance_error, 0.002);
+  EXPECT_NEAR(r.com.y(), behaviors_.balance.height, 0.002);
+  EXPECT_LE((site(ws_.rig.ball[0]).p - behaviors_.feet[0].ball).norm(), 1e-3);
+  if (GetParam() == BalanceMethod::kFixedPoint) {
+    EXPECT_TRUE(r.restart_kept);
+    // The first try, judged at its COM: off the balance point, and so not "converged".
+    const auto found = std::find_if(ws_.constraints.begin(), ws_.constraints.end(),
+                                    [](const Constraint& c) { return c.name == "balance"; });
+    ASSERT_NE(found, ws_.constraints.end());
+    const auto balance = static_cast<std::size_t>(found - ws_.constraints.begin());
+    EXPECT_EQ(ws_.first_report.balance_iterations, behaviors_.balance.max_outer_iterations);
+    EXPECT_GT(ws_.first_report.solve.constraints[balance].position_error, 0.1);
+    EXPECT_FALSE(ws_.first_report.solve.constraints[balance].satisfied);
+    EXPECT_NE(ws_.first_report.solve.status, SolveStatus::kConverged);
+  }
 }
 
 // A deep squat (the COM held 14 cm below standing) with the other foot's heel raised 41 degrees,

@@ -127,6 +127,8 @@ struct Summary {
   double max_com_error_far_reach = 0.0;     // steps where only a reach (<= 5 arm lengths) is out
                                             // of reach, m
   double max_com_error_absurd_reach = 0.0;  // the same with a reach 1e3 - 1e8 m away, m
+  double max_com_error_round_cap = 0.0;     // steps where only the paper's loop found no fixed
+                                            // point, m
   double max_foot_error = 0.0;      // free foot from its goal when within the legs' reach, m
   double max_flat_error = 0.0;      // free foot's sole from flat (same steps), rad
   double max_flat_error_any = 0.0;  // the same whenever the feet goals alone allow it (no
@@ -153,15 +155,15 @@ struct Summary {
         "replays=%ld "
         "max_iterations=%d max_balance_rounds=%d max_solve_s=%.4f time_limit_hits=%ld nan=%ld "
         "limit_violations=%ld com_checked=%ld max_com_error_m=%.6f max_com_error_far_reach_m=%.6f "
-        "max_com_error_absurd_reach_m=%.6f "
+        "max_com_error_absurd_reach_m=%.6f max_com_error_round_cap_m=%.6f "
         "max_free_foot_error_m=%.6f max_free_foot_tilt_rad=%.6f "
         "max_free_foot_tilt_feet_ok_rad=%.6f max_root_error_m=%.3g "
         "unachievable=%s\n",
         test.c_str(), static_cast<unsigned long long>(seed), steps, failed_steps, solves, rejected,
         replays, max_iterations, max_balance_rounds, max_seconds, time_limit_hits, nonfinite,
         limit_violations, achievable, max_com_error, max_com_error_far_reach,
-        max_com_error_absurd_reach, max_foot_error, max_flat_error, max_flat_error_any,
-        max_root_error, reasons.str().empty() ? "none" : reasons.str().c_str());
+        max_com_error_absurd_reach, max_com_error_round_cap, max_foot_error, max_flat_error,
+        max_flat_error_any, max_root_error, reasons.str().empty() ? "none" : reasons.str().c_str());
     std::fflush(stdout);
   }
 };
@@ -311,14 +313,16 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected
   //    point, or above it (the knees straight: singular; rise_onto_toes from straight knees asks
   //    for exactly that height), or more than 0.15 m below the rest height (the squat flat feet
   //    allow with the ankle's 20 degrees of dorsiflexion);
-  //  - with the fixed-point method, a loop that used all its rounds without the COM settling
-  //    (balance_iterations == max_outer_iterations): the rest of the body kept moving mass
-  //    between rounds (conflicting holds and reaches), so the method reports no fixed point;
   //  - a fixed balance point outside the support polygon or within 1 cm of its edge;
   //  - last, a hand goal farther from the shoulder than the straight arm's length, or a head
   //    goal more than 0.1 m from the eyes (the trunk and legs must lean towards it and pull the
   //    COM), or a hand goal within 5 % of the arm's length (the straight arm, singular, meets it
-  //    only while the shoulder stays put, so it pulls as soon as anything else moves it).
+  //    only while the shoulder stays put, so it pulls as soon as anything else moves it);
+  //  - last of all, with the fixed-point method, a loop that used all its rounds without a fixed
+  //    point (balance_iterations == max_outer_iterations) where every rule above allows balance:
+  //    the rest of the body kept moving mass between rounds (conflicting holds and reaches), and
+  //    the method reports no fixed point. How far off its COM ends is measured
+  //    (max_com_error_round_cap_m), not bounded: the paper's loop has no answer for it.
   // The rules of `unachievable` on the feet alone (the first four).
   std::string feet_unachievable() const {
     const Foot dom = behaviors_.dominant, free = other_foot(dom);
@@ -371,10 +375,6 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected
       if (behaviors_.balance.height > top - 0.01) return "com_above_straight_knees";
       if (behaviors_.balance.height < rest_com_height_ - 0.15) return "com_below_squat";
     }
-    if (behaviors_.balance.method == BalanceMethod::kFixedPoint &&
-        r.balance_iterations >= behaviors_.balance.max_outer_iterations) {
-      return "fixed_point_loop_at_round_cap";
-    }
     if (behaviors_.balance.mode == BalanceMode::kFixed &&
         signed_margin(r.support.vertices, floor_projection(r.balance_point)) < 0.01) {
       return "balance_point_outside_support";
@@ -388,6 +388,10 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected
       if (i == 2 && (reach_[i].target - site_pose(model_, data_, reach_site_[2]).p).norm() > 0.1) {
         return "head_beyond_neck";
       }
+    }
+    if (behaviors_.balance.method == BalanceMethod::kFixedPoint &&
+        r.balance_iterations >= behaviors_.balance.max_outer_iterations) {
+      return "fixed_point_loop_at_round_cap";
     }
     return "";
   }
@@ -622,6 +626,10 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected
         double& max =
             absurd ? summary_.max_com_error_absurd_reach : summary_.max_com_error_far_reach;
         max = std::max(max, r.balance_error);
+      }
+      if (why == "fixed_point_loop_at_round_cap") {
+        summary_.max_com_error_round_cap =
+            std::max(summary_.max_com_error_round_cap, r.balance_error);
       }
       return;
     }
