@@ -129,6 +129,7 @@ struct Summary {
   double max_com_error_absurd_reach = 0.0;  // the same with a reach 1e3 - 1e8 m away, m
   double max_com_error_round_cap = 0.0;     // steps where only the paper's loop found no fixed
                                             // point, m
+  long round_cap_com_off = 0;               // those with the COM beyond the balance bound
   double max_foot_error = 0.0;      // free foot from its goal when within the legs' reach, m
   double max_flat_error = 0.0;      // free foot's sole from flat (same steps), rad
   double max_flat_error_any = 0.0;  // the same whenever the feet goals alone allow it (no
@@ -155,15 +156,16 @@ struct Summary {
         "replays=%ld "
         "max_iterations=%d max_balance_rounds=%d max_solve_s=%.4f time_limit_hits=%ld nan=%ld "
         "limit_violations=%ld com_checked=%ld max_com_error_m=%.6f max_com_error_far_reach_m=%.6f "
-        "max_com_error_absurd_reach_m=%.6f max_com_error_round_cap_m=%.6f "
+        "max_com_error_absurd_reach_m=%.6f max_com_error_round_cap_m=%.6f round_cap_com_off=%ld "
         "max_free_foot_error_m=%.6f max_free_foot_tilt_rad=%.6f "
         "max_free_foot_tilt_feet_ok_rad=%.6f max_root_error_m=%.3g "
         "unachievable=%s\n",
         test.c_str(), static_cast<unsigned long long>(seed), steps, failed_steps, solves, rejected,
         replays, max_iterations, max_balance_rounds, max_seconds, time_limit_hits, nonfinite,
         limit_violations, achievable, max_com_error, max_com_error_far_reach,
-        max_com_error_absurd_reach, max_com_error_round_cap, max_foot_error, max_flat_error,
-        max_flat_error_any, max_root_error, reasons.str().empty() ? "none" : reasons.str().c_str());
+        max_com_error_absurd_reach, max_com_error_round_cap, round_cap_com_off, max_foot_error,
+        max_flat_error, max_flat_error_any, max_root_error,
+        reasons.str().empty() ? "none" : reasons.str().c_str());
     std::fflush(stdout);
   }
 };
@@ -630,6 +632,7 @@ class RobustnessTest : public ::testing::TestWithParam<BalanceMethod>, protected
       if (why == "fixed_point_loop_at_round_cap") {
         summary_.max_com_error_round_cap =
             std::max(summary_.max_com_error_round_cap, r.balance_error);
+        if (r.balance_error > kBalanceTolerance) ++summary_.round_cap_com_off;
       }
       return;
     }
