@@ -293,8 +293,9 @@ void reserve_dominant_leg_for_balance(const Model& model, const BehaviorRig& rig
 // report in its last solve: that solve met the balance constraint for the point of the lower
 // torso it held, while the COM had moved on. The constraint is judged again at the COM, so that
 // the report, whether the solve is stuck and whether a restart is better all see the figure's
-// real balance. (Judged by the held point, first tries that ended 3.5 to 187 mm off the balance
-// point were kept over restarts that ended within 0.9 mm: the robustness walk, 2026-12-23.)
+// real balance. (Judged by the held point, a first try that ended 187 mm off the balance point
+// was kept over the restart from rest, which ends balanced: a step of the robustness walk,
+// 2026-12-23, now ALoopWithoutAFixedPointIsJudgedByItsCentreOfMass.)
 // A "converged" solve whose COM is off is at the loop's round cap: an iteration limit.
 void judge_balance_at_com(const Model& model, const Data& data, const SolverOptions& options,
                           Constraint& balance, ConstraintReport& rep, SolveResult& solve) {
